@@ -1,0 +1,301 @@
+"""What to integrate, and what comes out: plain, immutable objects of SI floats.
+
+A :class:`Problem` is everything the engines need; a :class:`Trajectory` is everything they
+return. Both know nothing of units, files or plotting; the scenario layer builds the one and
+the results layer turns the other into an xarray Dataset.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from tethersim.control.tension import TensionLaw
+from tethersim.model.parameters import Parameters
+
+__all__ = [
+    "CircularOrbit",
+    "EllipticOrbit",
+    "Event",
+    "EventSettings",
+    "InitialTetherState",
+    "Problem",
+    "ProblemError",
+    "RunStatus",
+    "SolverSettings",
+    "Trajectory",
+]
+
+FORMULATIONS = ("paper", "corrected", "coupled")
+
+
+class ProblemError(ValueError):
+    """The problem is inconsistent (for example a length programme with another initial rate)."""
+
+
+@dataclass(frozen=True)
+class CircularOrbit:
+    """The system centre of mass on a circular orbit of radius ``radius`` [m]."""
+
+    radius: float
+    kind: Literal["circular"] = "circular"
+
+    def rate(self, mu: float) -> float:
+        """Orbital rate ``omega = sqrt(mu / r^3)`` [rad/s]."""
+        return math.sqrt(mu / self.radius**3)
+
+    def reference_radius(self) -> float:
+        """Radius [m] whose circular rate is the reference rate of the laws."""
+        return self.radius
+
+
+@dataclass(frozen=True)
+class EllipticOrbit:
+    """Initial orbital state of the centre of mass; ``r`` and ``theta`` are integrated.
+
+    Attributes
+    ----------
+    r, r_dot : radius [m] and radial rate [m/s]
+    theta, theta_dot : true anomaly [rad] and its rate [rad/s]
+    semi_major_axis : float
+        Semi-major axis [m] of the initial osculating orbit, whose mean motion is the
+        reference rate ``omega`` of the laws.
+    """
+
+    r: float
+    r_dot: float
+    theta: float
+    theta_dot: float
+    semi_major_axis: float
+    kind: Literal["elliptic"] = "elliptic"
+
+    def rate(self, mu: float) -> float:
+        """Mean motion ``sqrt(mu / a^3)`` [rad/s] of the initial orbit."""
+        return math.sqrt(mu / self.semi_major_axis**3)
+
+    def reference_radius(self) -> float:
+        return self.semi_major_axis
+
+    @classmethod
+    def from_perigee_apogee(cls, mu: float, r_perigee: float, r_apogee: float, true_anomaly: float) -> "EllipticOrbit":
+        """Build the initial state at ``true_anomaly`` [rad] of the orbit with the given radii [m]."""
+        if not 0.0 < r_perigee <= r_apogee:
+            raise ProblemError(f"perigee radius {r_perigee!r} m must be positive and at most the apogee radius {r_apogee!r} m")
+        a = 0.5 * (r_perigee + r_apogee)
+        e = (r_apogee - r_perigee) / (r_apogee + r_perigee)
+        p = a * (1.0 - e * e)
+        h = math.sqrt(mu * p)
+        r = p / (1.0 + e * math.cos(true_anomaly))
+        return cls(r=r, r_dot=math.sqrt(mu / p) * e * math.sin(true_anomaly), theta=true_anomaly,
+                   theta_dot=h / r**2, semi_major_axis=a)
+
+
+@dataclass(frozen=True)
+class InitialTetherState:
+    """Initial tether and attitude state [m, m/s, rad, rad/s, rad, rad/s]."""
+
+    l: float
+    l_dot: float
+    phi: float
+    phi_dot: float
+    alpha: float
+    alpha_dot: float
+
+
+@dataclass(frozen=True)
+class EventSettings:
+    """What ends or switches a run.
+
+    Attributes
+    ----------
+    target_length : float or None
+        Length [m] whose crossing is an event.
+    on_target : {"stop", "switch"}
+        Stop the run there, or continue with ``law_after_target``.
+    law_after_target : TensionLaw or None
+        Law used after the target is reached (``on_target == "switch"``).
+    on_slack : {"stop", "clip"}
+        When the law asks for negative tension: stop with status ``slack``, or set the
+        tension to zero until the law's demand is positive again (each switch located).
+    """
+
+    target_length: float | None = None
+    on_target: Literal["stop", "switch"] = "stop"
+    law_after_target: TensionLaw | None = None
+    on_slack: Literal["stop", "clip"] = "stop"
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Engine and accuracy.
+
+    Attributes
+    ----------
+    engine : {"heyoka", "scipy"}
+        Taylor integrator (compiled, default) or scipy ``solve_ivp`` DOP853.
+    tolerance : float
+        heyoka: the Taylor tolerance; scipy: ``rtol`` (with ``atol`` = ``tolerance`` times
+        the scale of each state variable).
+    max_steps : int
+        Upper bound on the number of steps in one run (0: none).
+    """
+
+    engine: Literal["heyoka", "scipy"] = "heyoka"
+    tolerance: float = 1e-14
+    max_steps: int = 0
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything an engine needs for one run.
+
+    Attributes
+    ----------
+    params : Parameters
+    orbit : CircularOrbit or EllipticOrbit
+    initial : InitialTetherState
+    law : TensionLaw
+    duration : float
+        End time [s] (the run starts at t = 0).
+    output_step : float
+        Spacing of the output samples [s]; event instants are added to them.
+    formulation : {"paper", "corrected", "coupled"}
+    dimensionless : bool
+        Integrate the dimensionless circular form (circular orbits only); outputs in SI.
+    events : EventSettings
+    solver : SolverSettings
+    """
+
+    params: Parameters
+    orbit: CircularOrbit | EllipticOrbit
+    initial: InitialTetherState
+    law: TensionLaw
+    duration: float
+    output_step: float
+    formulation: str = "coupled"
+    dimensionless: bool = False
+    events: EventSettings = field(default_factory=EventSettings)
+    solver: SolverSettings = field(default_factory=SolverSettings)
+
+    def __post_init__(self) -> None:
+        if self.formulation not in FORMULATIONS:
+            raise ProblemError(f"formulation = {self.formulation!r}: expected one of {', '.join(FORMULATIONS)}")
+        if self.dimensionless and self.orbit.kind != "circular":
+            raise ProblemError("dimensionless = true: the dimensionless form exists for circular orbits only")
+        if not (self.duration > 0.0 and math.isfinite(self.duration)):
+            raise ProblemError(f"duration = {self.duration!r} s: must be positive and finite")
+        if not (0.0 < self.output_step <= self.duration):
+            raise ProblemError(f"output_step = {self.output_step!r} s: must be positive and at most the duration")
+        if self.initial.l <= 0.0:
+            raise ProblemError(f"initial length = {self.initial.l!r} m: must be positive")
+        if self.initial.l >= self.params.max_length():
+            raise ProblemError(f"initial length = {self.initial.l!r} m: exceeds the stored tether ({self.params.max_length()!r} m)")
+        for law in (self.law, self.events.law_after_target):
+            if law is not None and law.kind == "length" and self.events.on_slack == "clip":
+                raise ProblemError(
+                    f"on_slack = 'clip' with the length programme {law.name!r}: a clipped tension would "
+                    "no longer follow the programme; use on_slack = 'stop'"
+                )
+        if self.law.kind == "length":
+            needed = self.law.initial_rate(self.initial.l, self.reference_rate())  # type: ignore[attr-defined]
+            if not math.isclose(self.initial.l_dot, needed, rel_tol=1e-12, abs_tol=1e-12):
+                raise ProblemError(
+                    f"initial length rate = {self.initial.l_dot!r} m/s: the {self.law.name!r} programme "
+                    f"requires {needed!r} m/s at the start"
+                )
+        if self.events.on_target == "switch" and self.events.law_after_target is None:
+            raise ProblemError("on_target = 'switch' needs a law after the target")
+        if self.events.on_target == "switch" and self.events.target_length is None:
+            raise ProblemError("on_target = 'switch' needs a target length")
+
+    def reference_rate(self) -> float:
+        """Reference orbital rate ``omega`` [rad/s] of the laws and of the time unit ``orbit``."""
+        return self.orbit.rate(self.params.mu)
+
+    def orbital_period(self) -> float:
+        """Period ``2 pi / omega`` [s] of the reference orbit."""
+        return 2.0 * math.pi / self.reference_rate()
+
+
+class RunStatus(enum.Enum):
+    """How a run ended. The value is a message a person can act on."""
+
+    COMPLETED = "completed: reached the end time"
+    TARGET_REACHED = "target_reached: the tether reached its target length"
+    SLACK = "slack: the tension law asked for negative tension (the rigid-tether model does not apply)"
+    NON_FINITE = "non_finite: the state became NaN or infinite; check the parameters and the step size"
+    STEP_LIMIT = "step_limit: the step limit was reached before the end time"
+    FAILED = "failed: the integrator could not continue (step size underflow)"
+
+    @property
+    def code(self) -> str:
+        """Short machine name, e.g. ``"slack"``."""
+        return self.value.split(":", 1)[0]
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run ended as the scenario intended (end time or target)."""
+        return self in (RunStatus.COMPLETED, RunStatus.TARGET_REACHED)
+
+
+@dataclass(frozen=True)
+class Event:
+    """An event located during a run.
+
+    Attributes
+    ----------
+    time : float
+        Located time [s].
+    kind : str
+        ``target_length``, ``slack``, ``retension``, ``law_switch``, ``non_finite``, ``end``.
+    detail : str
+        One sentence for a person.
+    """
+
+    time: float
+    kind: str
+    detail: str
+
+
+@dataclass
+class Trajectory:
+    """What an engine returns: samples of the state and the tension, and how the run ended.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        Sample times [s]; the output grid plus the instants of events.
+    state : ndarray, shape (n, 10)
+        ``[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot]`` in SI
+        (on a circular orbit ``r``, ``r_dot``, ``theta``, ``theta_dot`` are filled in).
+    tension : ndarray, shape (n,)
+        Tension ``P`` [N] acting at each sample.
+    tension_work : ndarray, shape (n,)
+        Integral of the power of the tension's generalised forces since t = 0 [J].
+    segment : ndarray of int, shape (n,)
+        Index of the law segment (0 before a switch at the target, 1 after).
+    status : RunStatus
+    events : list of Event
+    engine : str
+    wall_time : float
+        Wall-clock time of the integration [s].
+    n_steps : int
+        Number of integrator steps.
+    """
+
+    time: np.ndarray
+    state: np.ndarray
+    tension: np.ndarray
+    tension_work: np.ndarray
+    segment: np.ndarray
+    status: RunStatus
+    events: list[Event]
+    engine: str
+    wall_time: float
+    n_steps: int
+
+    STATE_NAMES = ("r", "r_dot", "theta", "theta_dot", "l", "l_dot", "phi", "phi_dot", "alpha", "alpha_dot")

@@ -1,0 +1,263 @@
+"""One run: segments of constant law, switched and ended by located events.
+
+The driver owns the logic of events (what a slack tension or a reached target does);
+the engines only propagate and say why they stopped.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from tethersim.control.tension import CallableTension, TensionLaw
+from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
+from tethersim.integrate.problem import Event, Problem, ProblemError, RunStatus, Trajectory
+from tethersim.integrate.system import Scaling, SegmentSystem
+
+__all__ = ["run"]
+
+
+@dataclass
+class _Segment:
+    law: TensionLaw
+    target: float | None
+    index: int
+
+
+def _form(problem: Problem) -> str:
+    if problem.orbit.kind == "elliptic":
+        return "elliptic"
+    return "dimensionless" if problem.dimensionless else "circular"
+
+
+def _scaling(problem: Problem, form: str) -> Scaling:
+    if form != "dimensionless":
+        return Scaling()
+    omega = problem.orbit.rate(problem.params.mu)
+    L = problem.orbit.radius  # type: ignore[union-attr]
+    m = problem.params.total_mass
+    return Scaling(time=1.0 / omega, length=L, tension=m * omega**2 * L, work=m * omega**2 * L**2)
+
+
+def _orbit_state(problem: Problem) -> tuple[float, float, float, float]:
+    o = problem.orbit
+    if o.kind == "elliptic":
+        return (o.r, o.r_dot, o.theta, o.theta_dot)  # type: ignore[union-attr]
+    return (o.radius, 0.0, 0.0, o.rate(problem.params.mu))  # type: ignore[union-attr]
+
+
+def _engine(problem: Problem, form: str, law: TensionLaw) -> HeyokaEngine | ScipyEngine:
+    settings = problem.solver
+    if settings.engine == "heyoka" and law.compiled:
+        return HeyokaEngine(settings.tolerance, settings.max_steps)
+    return ScipyEngine(settings.tolerance, settings.max_steps, atol_scale=_atol_scale(problem, form))
+
+
+def _atol_scale(problem: Problem, form: str) -> np.ndarray:
+    """Absolute-tolerance scale of each integrated variable for the scipy engine."""
+    omega = problem.reference_rate()
+    lengths = [problem.initial.l, problem.events.target_length or 0.0]
+    law_length = getattr(problem.law, "l_c", 0.0)
+    l_scale = max(lengths + [law_length, 1.0])
+    if form == "elliptic":
+        r = _orbit_state(problem)[0]
+        tether = [l_scale, l_scale * omega, 1.0, omega, 1.0, omega]
+        return np.array([r, r * omega, 1.0, omega, *tether, 1.0])
+    if form == "circular":
+        return np.array([l_scale, l_scale * omega, 1.0, omega, 1.0, omega, 1.0])
+    L = problem.orbit.radius  # type: ignore[union-attr]
+    return np.array([l_scale / L, l_scale / L, 1.0, 1.0, 1.0, 1.0, 1e-12])
+
+
+def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Trajectory:
+    """Integrate a problem to its end time or to a terminal event.
+
+    Parameters
+    ----------
+    problem : Problem
+    progress : callable, optional
+        Called with the fraction of the duration done (0 to 1) as the run goes on.
+
+    Returns
+    -------
+    Trajectory
+        Samples on the output grid plus the instants of events, the status and the events.
+    """
+    form = _form(problem)
+    if isinstance(problem.law, CallableTension) and form == "dimensionless":
+        raise ProblemError("a Python-callable tension law needs the dimensional form (dimensionless = false)")
+    scaling = _scaling(problem, form)
+    omega = problem.orbit.rate(problem.params.mu)
+    omega_ref = problem.reference_rate()
+    orbit_state = _orbit_state(problem)
+    ev = problem.events
+
+    segments = [_Segment(problem.law, ev.target_length, 0)]
+    if ev.on_target == "switch" and ev.law_after_target is not None:
+        segments.append(_Segment(ev.law_after_target, None, 1))
+
+    grid_si = np.arange(1, int(math.floor(problem.duration / problem.output_step + 1e-9)) + 1) * problem.output_step
+    if grid_si.size == 0 or grid_si[-1] < problem.duration * (1 - 1e-12):
+        grid_si = np.append(grid_si, problem.duration)
+    grid = grid_si / scaling.time
+
+    system = SegmentSystem(problem.formulation, form, type(segments[0].law))
+    y = np.asarray(system.initial_vector(orbit_state, _tether_state(problem), scaling), dtype=float)
+    t = 0.0
+    times, states, flags, seg_ids = [np.array([0.0])], [y[None, :]], [], []
+    events: list[Event] = []
+    status = RunStatus.COMPLETED
+    engine_names: set[str] = set()
+    n_steps = 0
+    start_wall = time.perf_counter()
+
+    seg = segments[0]
+    tension_on = True
+    pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, seg.target)
+    demand0 = _demand(system, seg.law, t, y, pars, scaling)
+    if demand0 < 0.0:
+        if ev.on_slack == "stop":
+            status = RunStatus.SLACK
+            events.append(Event(0.0, "slack", f"the law asks for {demand0 * scaling.tension:.6g} N at the start"))
+        else:
+            tension_on = False
+            events.append(Event(0.0, "slack", "tension clipped to zero from the start"))
+    flags.append([tension_on])
+    seg_ids.append([0])
+
+    chunks = _chunks(grid, 50 if progress is not None else 1)
+    chunk_index = 0
+    while status is RunStatus.COMPLETED and chunk_index < len(chunks):
+        chunk = chunks[chunk_index]
+        remaining = chunk[chunk > t * (1 + 1e-15) + 1e-300]
+        if remaining.size == 0:
+            chunk_index += 1
+            continue
+        engine = _engine(problem, form, seg.law)
+        engine_names.add(engine.name)
+        pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, tension_on, seg.target)
+        active = {"retension"} if not tension_on else {"slack"}
+        if seg.law.kind == "length":
+            active = {"slack"}
+        if seg.target is not None:
+            active.add("target_length")
+        kwargs = _callable_closures(system, seg.law, pars, tension_on) if isinstance(seg.law, CallableTension) else {}
+        result: SegmentResult = engine.propagate(system, pars, y, t, remaining, seg.target is not None, active, **kwargs)
+        n_steps += result.n_steps
+        _append(times, states, flags, seg_ids, result.times, result.states, tension_on, seg.index)
+        t, y = result.stop_time, result.stop_state
+        if result.stop == "end":
+            if progress is not None:
+                progress(min(1.0, t / grid[-1]))
+            chunk_index += 1
+            continue
+        if result.stop in ("non_finite", "step_limit", "failed"):
+            status = {"non_finite": RunStatus.NON_FINITE, "step_limit": RunStatus.STEP_LIMIT,
+                      "failed": RunStatus.FAILED}[result.stop]
+            events.append(Event(t * scaling.time, result.stop, status.value))
+            break
+        # A located event: record its state as a sample, then act on it.
+        if result.stop not in active:
+            continue  # cannot act in this state (e.g. a re-tension while taut)
+        _append(times, states, flags, seg_ids, np.array([t]), y[None, :], tension_on, seg.index)
+        t_si = t * scaling.time
+        if result.stop == "slack":
+            if ev.on_slack == "stop":
+                status = RunStatus.SLACK
+                events.append(Event(t_si, "slack", "the law asks for negative tension: run stopped"))
+            else:
+                tension_on = False
+                events.append(Event(t_si, "slack", "the law asks for negative tension: tension clipped to zero"))
+        elif result.stop == "retension":
+            tension_on = True
+            events.append(Event(t_si, "retension", "the law asks for positive tension again: clipping ends"))
+        elif result.stop == "target_length":
+            events.append(Event(t_si, "target_length", f"the tether reached {seg.target:.6g} m"))
+            if ev.on_target == "stop":
+                status = RunStatus.TARGET_REACHED
+            else:
+                seg = segments[1]
+                system = SegmentSystem(problem.formulation, form, type(seg.law))
+                events.append(Event(t_si, "law_switch", f"tension law switched to {seg.law.name!r}"))
+                pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, None)
+                d = _demand(system, seg.law, t, y, pars, scaling)
+                tension_on = d >= 0.0 or ev.on_slack == "stop"
+                if d < 0.0 and ev.on_slack == "stop":
+                    status = RunStatus.SLACK
+                    events.append(Event(t_si, "slack", "the new law asks for negative tension: run stopped"))
+    wall = time.perf_counter() - start_wall
+    if status is RunStatus.COMPLETED:
+        events.append(Event(float(grid_si[-1]), "end", "reached the end time"))
+    if progress is not None:
+        progress(1.0)
+    return _trajectory(problem, form, scaling, omega, orbit_state[0], segments, times, states, flags, seg_ids,
+                       status, events, "+".join(sorted(engine_names)) or problem.solver.engine, wall, n_steps)
+
+
+def _tether_state(problem: Problem) -> tuple[float, ...]:
+    i = problem.initial
+    return (i.l, i.l_dot, i.phi, i.phi_dot, i.alpha, i.alpha_dot)
+
+
+def _chunks(grid: np.ndarray, n: int) -> list[np.ndarray]:
+    return [c for c in np.array_split(grid, min(n, grid.size)) if c.size]
+
+
+def _append(times: list, states: list, flags: list, seg_ids: list, t: np.ndarray, y: np.ndarray,
+            tension_on: bool, index: int) -> None:
+    if len(t) == 0:
+        return
+    times.append(np.asarray(t, dtype=float))
+    states.append(np.asarray(y, dtype=float))
+    flags.append([tension_on] * len(t))
+    seg_ids.append([index] * len(t))
+
+
+def _demand(system: SegmentSystem, law: TensionLaw, t: float, y: np.ndarray, pars: list[float], scaling: Scaling) -> float:
+    if isinstance(law, CallableTension):
+        return float(law.function(t, y[: system.n_state - 1])) / scaling.tension
+    return float(system.demand(math, t, y, pars))
+
+
+def _callable_closures(system: SegmentSystem, law: CallableTension, pars: list[float], tension_on: bool) -> dict:
+    n = system.n_state - 1
+    on = 1.0 if tension_on else 0.0
+
+    def rhs(t: float, y: np.ndarray) -> list[float]:
+        return system.derivatives(math, y, pars, on * float(law.function(t, y[:n])))
+
+    def demand(t: float, y: np.ndarray) -> float:
+        return float(law.function(t, y[:n]))
+
+    return {"rhs": rhs, "demand": demand}
+
+
+def _trajectory(problem: Problem, form: str, scaling: Scaling, omega: float, radius: float, segments: list[_Segment],
+                times: list, states: list, flags: list, seg_ids: list, status: RunStatus, events: list[Event],
+                engine: str, wall: float, n_steps: int) -> Trajectory:
+    t_int = np.concatenate(times)
+    y_int = np.concatenate(states)
+    on = np.concatenate([np.asarray(f, dtype=bool) for f in flags])
+    seg = np.concatenate([np.asarray(s, dtype=int) for s in seg_ids])
+    omega_ref = problem.reference_rate()
+    tension = np.zeros(t_int.size)
+    for segment in segments:
+        mask = seg == segment.index
+        if not mask.any():
+            continue
+        system = SegmentSystem(problem.formulation, form, type(segment.law))
+        pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, segment.law, True, segment.target)
+        if isinstance(segment.law, CallableTension):
+            demand = np.array([segment.law.function(tt, yy[: system.n_state - 1]) for tt, yy in zip(t_int[mask], y_int[mask])])
+        else:
+            demand = np.asarray(system.demand(np, t_int[mask], list(y_int[mask].T), pars), dtype=float) * scaling.tension
+            demand = np.broadcast_to(demand, (int(mask.sum()),))
+        tension[mask] = np.where(on[mask] | (segment.law.kind == "length"), demand, 0.0)
+    system = SegmentSystem(problem.formulation, form, type(segments[0].law))
+    t_si, full, work = system.to_si(t_int, y_int, radius, omega, scaling)
+    return Trajectory(time=t_si, state=full, tension=tension, tension_work=work, segment=seg, status=status,
+                      events=events, engine=engine, wall_time=wall, n_steps=n_steps)

@@ -1,0 +1,185 @@
+"""The planar model: three formulations, each in three forms, and the derived outputs.
+
+Formulations (spec section 3):
+
+``paper``
+    Equations (21)/(22) of Aslanov & Stratilatov (2008) as printed, errors included.
+``corrected``
+    The paper's assumption (16) kept, its errors fixed.
+``coupled`` (default)
+    The exact Lagrange equations; the orbit feels the libration torque.
+
+Forms: ``elliptic`` (``r`` and ``theta`` integrated), ``circular`` (the centre of mass on a
+circular orbit; ``corrected`` and ``coupled`` coincide there), ``dimensionless`` (the
+circular form in ``tau = omega t``).
+
+All functions take plain floats (or numpy arrays) in SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from tethersim.model import _generated as gen
+from tethersim.model import paper as _paper
+from tethersim.model.parameters import CENTRAL_BODIES, CentralBody, ParameterError, Parameters
+
+__all__ = [
+    "CENTRAL_BODIES",
+    "FORMS",
+    "FORMULATIONS",
+    "OUTPUT_METADATA",
+    "CentralBody",
+    "Equations",
+    "ParameterError",
+    "Parameters",
+    "accelerations",
+    "circular_accelerations",
+    "derived_outputs",
+    "equations",
+]
+
+FORMULATIONS = ("paper", "corrected", "coupled")
+FORMS = ("elliptic", "circular", "dimensionless")
+
+
+@dataclass(frozen=True)
+class Equations:
+    """The generated functions of one formulation in one form.
+
+    Attributes
+    ----------
+    accelerations : callable
+        ``(state, params, tension, ns) -> tuple`` of second derivatives.
+    tension_for_length_acceleration : callable
+        ``(state, params, l_ddot, ns) -> P``: the tension a length programme needs.
+    """
+
+    formulation: str
+    form: str
+    accelerations: Callable[..., tuple[Any, ...]]
+    tension_for_length_acceleration: Callable[..., Any]
+
+
+def equations(formulation: str, form: str) -> Equations:
+    """The equations of ``formulation`` (paper, corrected, coupled) in ``form`` (elliptic, circular, dimensionless)."""
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation = {formulation!r}: expected one of {', '.join(FORMULATIONS)}")
+    if form not in FORMS:
+        raise ValueError(f"form = {form!r}: expected one of {', '.join(FORMS)}")
+    if formulation == "paper" and form == "elliptic":
+        acc = _paper.accelerations
+    else:
+        acc = getattr(gen, f"{formulation}_{form}_accelerations")
+    tension = getattr(gen, f"{formulation}_{form}_tension_for_length_acceleration")
+    return Equations(formulation, form, acc, tension)
+
+
+def accelerations(formulation: str, state: Sequence[float], params: Parameters, tension: float) -> tuple[float, ...]:
+    """Second derivatives of the elliptic-orbit model.
+
+    Parameters
+    ----------
+    formulation : {"paper", "corrected", "coupled"}
+    state : sequence of 10 floats
+        ``[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot]``
+        [m, m/s, rad, rad/s, m, m/s, rad, rad/s, rad, rad/s].
+    params : Parameters
+    tension : float
+        Tether tension ``P`` [N], positive in traction.
+
+    Returns
+    -------
+    tuple of float
+        ``(r_ddot, theta_ddot, l_ddot, phi_ddot, alpha_ddot)`` [m/s^2, rad/s^2, m/s^2, rad/s^2, rad/s^2].
+
+    Examples
+    --------
+    >>> from tethersim.model import Parameters, accelerations
+    >>> p = Parameters(m1_0=6000.0, m2=20.0, rho=2e-4, Ix=3000.0, Iy=12000.0, Iz=12000.0,
+    ...                Delta=1.0, mu=3.986004418e14)
+    >>> r = 6.708e6
+    >>> state = [r, 0.0, 0.0, (p.mu / r**3) ** 0.5, 1e4, 0.0, 0.0, 0.0, 0.0, 0.0]
+    >>> len(accelerations("coupled", state, p, tension=1.0))
+    5
+    """
+    if len(state) != 10:
+        raise ValueError(f"state has {len(state)} components: expected 10 (r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot)")
+    return tuple(float(a) for a in equations(formulation, "elliptic").accelerations(list(state), params.as_tuple(), tension, math))
+
+
+def circular_accelerations(formulation: str, state: Sequence[float], params: Parameters, radius: float,
+                           tension: float) -> tuple[float, ...]:
+    """Second derivatives ``(l_ddot, phi_ddot, alpha_ddot)`` on a circular orbit of radius ``radius`` [m].
+
+    ``state`` is ``[l, l_dot, phi, phi_dot, alpha, alpha_dot]`` in SI units, ``tension`` in N.
+    """
+    if len(state) != 6:
+        raise ValueError(f"state has {len(state)} components: expected 6 (l, l_dot, phi, phi_dot, alpha, alpha_dot)")
+    circular = params.as_tuple()[:-1] + (math.sqrt(params.mu / radius**3),)
+    return tuple(float(a) for a in equations(formulation, "circular").accelerations(list(state), circular, tension, math))
+
+
+#: Units and long names of the derived outputs.
+OUTPUT_METADATA: dict[str, tuple[str, str]] = {
+    "first_integral": ("kg m2 s-1", "first integral K (angular momentum about the planet's centre)"),
+    "energy": ("J", "energy T + Pi (elliptic orbit) or Jacobi integral (circular orbit)"),
+    "tension_power": ("W", "power of the tension's generalised forces"),
+    "tension_moment": ("N m", "moment of the tether tension on the spacecraft"),
+    "gravity_gradient_moment": ("N m", "gravity-gradient moment on the spacecraft"),
+    "spacecraft_vertical_angle": ("rad", "spacecraft body axis angle to the local vertical (phi + alpha)"),
+    "x_spacecraft_orbital": ("m", "spacecraft position along the local vertical (orbital frame, from the system centre of mass)"),
+    "y_spacecraft_orbital": ("m", "spacecraft position along the orbital motion (orbital frame)"),
+    "x_end_orbital": ("m", "end-body position along the local vertical (orbital frame, from the system centre of mass)"),
+    "y_end_orbital": ("m", "end-body position along the orbital motion (orbital frame)"),
+}
+
+
+def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params: Parameters,
+                    tension: np.ndarray) -> dict[str, np.ndarray]:
+    """Derived outputs at each sample, computed from the same generated source as the equations.
+
+    Parameters
+    ----------
+    formulation : {"paper", "corrected", "coupled"}
+    orbit_kind : {"elliptic", "circular"}
+        On a circular orbit ``energy`` is the Jacobi integral.
+    state : ndarray, shape (n, 10)
+        Full states in SI (on a circular orbit with ``r`` constant and ``theta_dot = omega``).
+    params : Parameters
+    tension : ndarray, shape (n,)
+        Tension ``P`` [N].
+
+    Returns
+    -------
+    dict of str to ndarray
+        The keys of :data:`OUTPUT_METADATA`.
+    """
+    state = np.asarray(state, dtype=float)
+    columns = list(state.T)
+    p = params.as_tuple()
+    if orbit_kind == "circular":
+        omega = np.sqrt(params.mu / state[:, 0] ** 3)
+        energy = getattr(gen, f"{formulation}_jacobi_integral")(columns[4:], p[:-1] + (omega,), np)
+    else:
+        energy = getattr(gen, f"{formulation}_energy")(columns, p, np)
+    x_sc, y_sc, x_end, y_end = gen.positions_orbital(columns, p, np)
+    out = {
+        "first_integral": getattr(gen, f"{formulation}_first_integral")(columns, p, np),
+        "energy": energy,
+        "tension_power": getattr(gen, f"{formulation}_tension_power")(columns, p, tension, np),
+        "tension_moment": getattr(gen, f"{formulation}_tension_moment")(columns, p, tension, np),
+        "gravity_gradient_moment": getattr(gen, f"{formulation}_gravity_gradient_moment")(columns, p, np),
+        "spacecraft_vertical_angle": state[:, 6] + state[:, 8],
+        "x_spacecraft_orbital": x_sc,
+        "y_spacecraft_orbital": y_sc,
+        "x_end_orbital": x_end,
+        "y_end_orbital": y_end,
+    }
+    n = state.shape[0]
+    return {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}

@@ -1,0 +1,275 @@
+"""Figures of a result Dataset (matplotlib, Agg, no pyplot).
+
+Figures are built on :class:`matplotlib.figure.Figure` with an Agg canvas, never through
+``pyplot``: nothing is left in matplotlib's global state, so the functions are safe in
+scripts, tests and threads, and never open a window.
+
+- :func:`time_histories_figure`: length [km], length rate [m/s], tension [N] and the angles
+  phi, alpha and phi + alpha [deg] against time in orbits, with the located events marked.
+- :func:`phase_portraits_figure`: phi against phi_dot and alpha against alpha_dot [deg, deg/s].
+- :func:`orbital_frame_figure`: the system drawn in the orbital frame at a few instants
+  (along-track to the right, local vertical up, origin at the system centre of mass).
+- :func:`plot_result`: all of them written as PNG files.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from tethersim.results import atomic_output, events_of
+
+__all__ = [
+    "orbital_frame_figure",
+    "phase_portraits_figure",
+    "plot_result",
+    "time_histories_figure",
+]
+
+#: Variables that :func:`orbital_frame_figure` needs.
+ORBITAL_FRAME_VARIABLES = ("x_spacecraft_orbital", "y_spacecraft_orbital", "x_end_orbital", "y_end_orbital")
+
+#: Event kinds not drawn on the time histories (the end of the run is the end of the axis).
+UNMARKED_EVENT_KINDS = ("end",)
+
+DPI = 150
+
+
+def _new_figure(width: float, height: float) -> Figure:
+    figure = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def _title(ds: xr.Dataset) -> str:
+    name = ds.attrs.get("scenario_name", "")
+    status = ds.attrs.get("status", "")
+    formulation = ds.attrs.get("formulation", "")
+    return f"{name} ({formulation}, {ds.attrs.get('orbit', '')} orbit): {status}"
+
+
+def _vertical_angle(ds: xr.Dataset) -> np.ndarray:
+    """``phi + alpha`` [rad]."""
+    if "spacecraft_vertical_angle" in ds:
+        return np.asarray(ds["spacecraft_vertical_angle"].values, dtype=float)
+    return np.asarray(ds["phi"].values, dtype=float) + np.asarray(ds["alpha"].values, dtype=float)
+
+
+def _marked_events(ds: xr.Dataset) -> list[tuple[float, str]]:
+    """Times [orbits] and kinds of the events to mark."""
+    period = float(ds.attrs.get("orbital_period_s", 0.0)) or None
+    if period is None:
+        time = np.asarray(ds["time"].values, dtype=float)
+        orbits = np.asarray(ds["time_orbits"].values, dtype=float)
+        period = float(time[-1] / orbits[-1]) if orbits.size and orbits[-1] != 0 else 1.0
+    return [(float(e["time"]) / period, str(e["kind"])) for e in events_of(ds) if e["kind"] not in UNMARKED_EVENT_KINDS]
+
+
+def _widen_flat_limits(axis, values: np.ndarray) -> None:
+    """Show a (nearly) constant curve as a flat line, not as round-off noise magnified."""
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return
+    low, high = float(finite.min()), float(finite.max())
+    scale = max(abs(low), abs(high))
+    if high - low <= 1e-9 * scale or high == low:
+        margin = 1e-3 * scale if scale > 0.0 else 1.0
+        axis.set_ylim(low - margin, high + margin)
+        axis.ticklabel_format(axis="y", useOffset=False)
+
+
+def time_histories_figure(ds: xr.Dataset) -> Figure:
+    """Length, length rate, tension and the three angles against time [orbits].
+
+    Events (except the ordinary end) are dashed vertical lines, one colour per kind, named
+    in the legend of the top panel.
+    """
+    orbits = np.asarray(ds["time_orbits"].values, dtype=float)
+    panels = [
+        (np.asarray(ds["l"].values) / 1e3, "length l [km]"),
+        (np.asarray(ds["l_dot"].values), "length rate [m/s]"),
+        (np.asarray(ds["tension"].values), "tension P [N]"),
+        (np.degrees(np.asarray(ds["phi"].values)), "tether angle phi [deg]"),
+        (np.degrees(np.asarray(ds["alpha"].values)), "spacecraft angle\nfrom tether alpha [deg]"),
+        (np.degrees(_vertical_angle(ds)), "spacecraft angle from\nlocal vertical phi+alpha [deg]"),
+    ]
+    figure = _new_figure(9.0, 13.0)
+    axes = figure.subplots(len(panels), 1, sharex=True)
+    events = _marked_events(ds)
+    kinds = sorted({kind for _, kind in events})
+    colours = {kind: f"C{index + 1}" for index, kind in enumerate(kinds)}
+    for axis, (values, label) in zip(axes, panels):
+        axis.plot(orbits, values, color="C0", linewidth=1.0)
+        _widen_flat_limits(axis, values)
+        axis.set_ylabel(label)
+        axis.grid(True, alpha=0.3)
+        for time, kind in events:
+            axis.axvline(time, color=colours[kind], linestyle="--", linewidth=0.9, label=kind)
+    if events:
+        handles, labels = axes[0].get_legend_handles_labels()
+        unique = dict(zip(labels, handles))
+        axes[0].legend(unique.values(), unique.keys(), loc="best", fontsize="small", title="events")
+    axes[-1].set_xlabel("time [orbits]")
+    figure.suptitle(_title(ds))
+    return figure
+
+
+def phase_portraits_figure(ds: xr.Dataset) -> Figure:
+    """Phase portraits of the tether angle and of the spacecraft angle [deg, deg/s].
+
+    The start is marked by a circle and the end by a square.
+    """
+    figure = _new_figure(11.0, 5.0)
+    axes = figure.subplots(1, 2)
+    pairs = [("phi", "phi_dot", "tether angle phi"), ("alpha", "alpha_dot", "spacecraft angle from tether alpha")]
+    for axis, (angle_name, rate_name, label) in zip(axes, pairs):
+        angle = np.degrees(np.asarray(ds[angle_name].values, dtype=float))
+        rate = np.degrees(np.asarray(ds[rate_name].values, dtype=float))
+        axis.plot(angle, rate, color="C0", linewidth=0.8)
+        finite = np.flatnonzero(np.isfinite(angle) & np.isfinite(rate))
+        if finite.size:
+            axis.plot(angle[finite[0]], rate[finite[0]], "o", color="C2", label="start")
+            axis.plot(angle[finite[-1]], rate[finite[-1]], "s", color="C3", label="end")
+            axis.legend(loc="best", fontsize="small")
+        axis.set_xlabel(f"{label} [deg]")
+        axis.set_ylabel(f"rate of {angle_name} [deg/s]")
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(_title(ds))
+    return figure
+
+
+def _instant_indices(ds: xr.Dataset, count: int) -> list[int]:
+    """About ``count`` evenly spaced samples with finite positions, first and last included."""
+    finite = np.ones(ds.sizes["time"], dtype=bool)
+    for name in ORBITAL_FRAME_VARIABLES:
+        finite &= np.isfinite(np.asarray(ds[name].values, dtype=float))
+    candidates = np.flatnonzero(finite)
+    if candidates.size == 0:
+        return []
+    picks = np.linspace(0, candidates.size - 1, min(count, candidates.size)).round().astype(int)
+    return sorted({int(candidates[p]) for p in picks})
+
+
+def _square_limits(horizontal: np.ndarray, vertical: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Limits of a square box around all the points, with a margin of 10 %."""
+    h_low, h_high = float(np.min(horizontal)), float(np.max(horizontal))
+    v_low, v_high = float(np.min(vertical)), float(np.max(vertical))
+    half = 0.55 * max(h_high - h_low, v_high - v_low, 1e-6)
+    h_mid, v_mid = 0.5 * (h_low + h_high), 0.5 * (v_low + v_high)
+    return (h_mid - half, h_mid + half), (v_mid - half, v_mid + half)
+
+
+def _body_axis_direction(x_sc: float, y_sc: float, x_end: float, y_end: float,
+                         alpha: float | None) -> tuple[float, float] | None:
+    """Unit vector (x, y) of the spacecraft body axis: the tether direction turned by ``alpha``.
+
+    ``alpha = 0`` is the body axis along the tether towards the end body; positive angles
+    turn from the local vertical x towards the along-track y, like phi.
+    """
+    if alpha is None or not math.isfinite(alpha):
+        return None
+    dx, dy = x_end - x_sc, y_end - y_sc
+    norm = math.hypot(dx, dy)
+    if not norm > 0.0:
+        return None
+    ux, uy = dx / norm, dy / norm
+    c, s = math.cos(alpha), math.sin(alpha)
+    return c * ux - s * uy, s * ux + c * uy
+
+
+def orbital_frame_figure(ds: xr.Dataset, instants: int = 6) -> Figure:
+    """The system in the orbital frame at ``instants`` evenly spaced times.
+
+    Each panel shows the tether as a line from the end body (circle) to the spacecraft
+    (square), the system centre of mass (cross, the origin), and the direction of the
+    spacecraft body axis (a short line, where ``alpha`` is known). The along-track axis y
+    [km] is horizontal (orbital motion to the right) and the local vertical x [km] points up,
+    away from the planet. All panels share their limits and have equal scales.
+
+    Raises
+    ------
+    KeyError
+        If the Dataset lacks the orbital-frame positions.
+    """
+    missing = [name for name in ORBITAL_FRAME_VARIABLES if name not in ds]
+    if missing:
+        raise KeyError(f"the result has no {', '.join(missing)}: cannot draw the orbital frame")
+    indices = _instant_indices(ds, instants)
+    x_sc = np.asarray(ds["x_spacecraft_orbital"].values, dtype=float) / 1e3
+    y_sc = np.asarray(ds["y_spacecraft_orbital"].values, dtype=float) / 1e3
+    x_end = np.asarray(ds["x_end_orbital"].values, dtype=float) / 1e3
+    y_end = np.asarray(ds["y_end_orbital"].values, dtype=float) / 1e3
+    orbits = np.asarray(ds["time_orbits"].values, dtype=float)
+    alpha = np.asarray(ds["alpha"].values, dtype=float) if "alpha" in ds else None
+
+    columns = min(3, max(1, len(indices)))
+    rows = max(1, math.ceil(len(indices) / columns))
+    figure = _new_figure(4.0 * columns, 4.2 * rows + 0.6)
+    axes = np.atleast_1d(figure.subplots(rows, columns, squeeze=False)).ravel()
+    (y_low, y_high), (x_low, x_high) = _square_limits(
+        np.concatenate([y_sc[indices], y_end[indices], [0.0]]), np.concatenate([x_sc[indices], x_end[indices], [0.0]])
+    )
+    for axis in axes[len(indices):]:
+        axis.set_visible(False)
+    for axis, index in zip(axes, indices):
+        axis.plot([y_end[index], y_sc[index]], [x_end[index], x_sc[index]], color="0.3", linewidth=1.2, label="tether")
+        axis.plot(y_end[index], x_end[index], "o", color="C1", label="end body")
+        axis.plot(y_sc[index], x_sc[index], "s", color="C0", label="spacecraft")
+        axis.plot(0.0, 0.0, "+", color="k", markersize=8, label="centre of mass")
+        direction = _body_axis_direction(x_sc[index], y_sc[index], x_end[index], y_end[index],
+                                         None if alpha is None else alpha[index])
+        if direction is not None:
+            bx, by = direction
+            # A fixed on-screen length (0.4 inch): the direction matters, not the size.
+            axis.quiver([y_sc[index]], [x_sc[index]], [by], [bx], angles="xy", scale_units="inches", scale=2.5,
+                        color="C0", width=0.012, label="body axis")
+        axis.set_xlim(y_low, y_high)
+        axis.set_ylim(x_low, x_high)
+        axis.set_aspect("equal")
+        axis.grid(True, alpha=0.3)
+        axis.set_title(f"t = {orbits[index]:.3g} orbits")
+        axis.set_xlabel("along-track y [km]")
+        axis.set_ylabel("local vertical x [km]")
+    if indices:
+        axes[0].legend(loc="best", fontsize="x-small")
+    figure.suptitle(_title(ds))
+    return figure
+
+
+def _write_figure(figure: Figure, path: Path) -> Path:
+    with atomic_output(path) as temporary:
+        figure.savefig(temporary, format="png", dpi=DPI)
+    return path
+
+
+def plot_result(ds: xr.Dataset, out_dir: str | os.PathLike[str], *, prefix: str = "") -> list[Path]:
+    """Write the figures of a result as PNG files into ``out_dir`` (created if needed).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of :func:`tethersim.simulation.simulate` or :func:`tethersim.results.read_result`.
+    out_dir : str or path-like
+        Folder of the figures.
+    prefix : str, optional
+        Put before each file name (to keep the figures of several runs in one folder).
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``time_histories.png``, ``phase_portraits.png`` and, when the result has the
+        orbital-frame positions, ``orbital_frame.png``. Each file is written atomically.
+    """
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    builders = [("time_histories", time_histories_figure), ("phase_portraits", phase_portraits_figure)]
+    if all(name in ds for name in ORBITAL_FRAME_VARIABLES):
+        builders.append(("orbital_frame", orbital_frame_figure))
+    return [_write_figure(build(ds), folder / f"{prefix}{stem}.png") for stem, build in builders]

@@ -1,0 +1,156 @@
+"""One call from a scenario to a result: :func:`simulate`.
+
+``simulate`` accepts a :class:`~tethersim.scenario.Scenario`, the path of a scenario file
+(TOML) or a ready :class:`~tethersim.integrate.problem.Problem`; builds the problem,
+integrates it with :func:`tethersim.integrate.run`, computes the derived outputs with
+:func:`tethersim.model.derived_outputs` and returns the self-describing Dataset of
+:func:`tethersim.results.to_dataset`.
+
+Example
+-------
+>>> from tethersim.simulation import simulate
+>>> ds = simulate("examples/demo.toml")                       # doctest: +SKIP
+>>> ds = simulate("examples/demo.toml", law=lambda t, s: 0.5)  # doctest: +SKIP
+
+A run that ends early (slack tether, non-finite state, step limit) is not an exception: the
+Dataset holds the samples up to that point and its ``status`` attribute says why.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from tethersim.control.tension import CallableTension, TensionLaw
+from tethersim.integrate.problem import Problem
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from tethersim.scenario import Scenario
+
+__all__ = ["simulate"]
+
+#: Engine that runs laws the compiled engine cannot (Python callables).
+FALLBACK_ENGINE = "scipy"
+
+ENGINES = ("heyoka", "scipy")
+
+
+def _problem_note(problem: Problem) -> str:
+    """Stand-in for the scenario text of a Problem built in Python."""
+    return (
+        "# This run was defined in Python as a tethersim Problem, not by a scenario file.\n"
+        f"# {problem!r}\n"
+    )
+
+
+def _scenario_inputs(scenario: Scenario | Problem | str | os.PathLike[str]) -> tuple[Problem, str, str, str]:
+    """Problem, scenario text, its SHA-256 and the scenario name."""
+    if isinstance(scenario, Problem):
+        text = _problem_note(scenario)
+        return scenario, text, hashlib.sha256(text.encode("utf-8")).hexdigest(), "python_problem"
+    if isinstance(scenario, (str, os.PathLike)):
+        from tethersim.scenario import Scenario
+
+        scenario = Scenario.from_toml(Path(scenario))
+    return scenario.to_problem(), scenario.text, scenario.sha256, scenario.name
+
+
+def _as_law(law: TensionLaw | Callable[[float, Sequence[float]], float]) -> TensionLaw:
+    if isinstance(law, TensionLaw):
+        return law
+    if callable(law):
+        return CallableTension(law)
+    raise TypeError(f"law = {law!r}: expected a TensionLaw or a callable f(t, state) -> tension [N]")
+
+
+def _with_engine(problem: Problem, engine: str | None) -> tuple[Problem, str]:
+    """The problem on the requested engine, or on scipy if a law is a Python callable.
+
+    Returns the problem and a note saying why its engine differs from the scenario's
+    (``""`` if it does not).
+    """
+    notes = []
+    if engine is not None:
+        if engine not in ENGINES:
+            raise ValueError(f"engine = {engine!r}: expected one of {', '.join(ENGINES)}")
+        if engine != problem.solver.engine:
+            notes.append(f"engine {engine!r} requested instead of the scenario's {problem.solver.engine!r}")
+            problem = dataclasses.replace(problem, solver=dataclasses.replace(problem.solver, engine=engine))
+    python_laws = [law.name for law in (problem.law, problem.events.law_after_target)
+                   if law is not None and not law.compiled]
+    if python_laws and problem.solver.engine != FALLBACK_ENGINE:
+        notes.append(
+            f"the tension law is a Python callable, which the compiled {problem.solver.engine!r} engine "
+            f"cannot run: the {FALLBACK_ENGINE!r} engine was used (expect it to be much slower)"
+        )
+        problem = dataclasses.replace(problem, solver=dataclasses.replace(problem.solver, engine=FALLBACK_ENGINE))
+    return problem, "; ".join(notes)
+
+
+def simulate(
+    scenario: Scenario | Problem | str | os.PathLike[str],
+    *,
+    law: TensionLaw | Callable[[float, Sequence[float]], float] | None = None,
+    engine: str | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Run a scenario and return its result.
+
+    Parameters
+    ----------
+    scenario : Scenario, Problem, str or path-like
+        What to run: a scenario object, the path of a scenario file (TOML), or a Problem
+        built in Python (its scenario text is then a short note with the problem's repr).
+    law : TensionLaw or callable, optional
+        Replaces the scenario's tension law (before any switch at the target length). A
+        callable ``f(t, state) -> P`` takes the time [s] and the integrated state in SI
+        units (circular orbit: ``[l, l_dot, phi, phi_dot, alpha, alpha_dot]``; elliptic:
+        the ten-element state) and returns the tension [N]. A callable runs on the scipy
+        engine, one Python call per right-hand-side evaluation (much slower); the
+        attribute ``engine_note`` of the result says so. The override is recorded in the
+        attribute ``law_override``.
+    engine : {"heyoka", "scipy"}, optional
+        Replaces the scenario's engine.
+    progress : callable, optional
+        Called with the fraction of the duration done, in [0, 1].
+
+    Returns
+    -------
+    xarray.Dataset
+        See :func:`tethersim.results.to_dataset`. Its ``status`` attribute says how the run
+        ended; a run that ended early still returns its samples.
+
+    Raises
+    ------
+    tethersim.scenario.ScenarioError
+        If the scenario file is invalid.
+    tethersim.integrate.problem.ProblemError
+        If the overridden law is inconsistent with the problem (for example a length
+        programme whose initial rate differs from the initial length rate).
+    """
+    from tethersim.integrate import run  # type: ignore[attr-defined]
+    from tethersim.model import derived_outputs  # type: ignore[attr-defined]
+    from tethersim.results import to_dataset
+
+    problem, text, sha256, name = _scenario_inputs(scenario)
+    law_override = ""
+    if law is not None:
+        new_law = _as_law(law)
+        problem = dataclasses.replace(problem, law=new_law)
+        law_override = repr(new_law)
+    problem, engine_note = _with_engine(problem, engine)
+
+    trajectory = run(problem, progress=progress)
+    derived = derived_outputs(problem.formulation, problem.orbit.kind, trajectory.state, problem.params,
+                              trajectory.tension)
+    ds = to_dataset(trajectory, problem, scenario_text=text, scenario_sha256=sha256, scenario_name=name,
+                    derived=derived, engine_note=engine_note)
+    if law_override:
+        ds.attrs["law_override"] = law_override
+    return ds
