@@ -19,7 +19,8 @@ silent defaults for physics), while the solver settings have defaults::
     [initial]       length [m], length_rate [m/s] (may be omitted for a length programme),
                     phi [rad], phi_rate [rad/s], alpha [rad], alpha_rate [rad/s]
     [tension]       law = a name of LAWS, and the law's parameters in its units
-    [events]        target_length [m], on_target ("stop" | "switch"), on_slack ("stop" | "clip")
+    [events]        target_length [m], on_target ("stop" | "switch"), on_slack ("stop" | "clip"),
+                    minimum_length [m]
     [after_target]  like [tension]; required if and only if on_target = "switch"
     [simulation]    duration [s] or duration_orbits [1], output_step [s], formulation,
                     dimensionless, engine, tolerance [1], max_steps [1]
@@ -435,6 +436,10 @@ class EventsTable(_Table):
     on_slack: _EVENT_CHOICES["on_slack"] = Field(  # type: ignore[valid-type]
         _EVENT_DEFAULTS.on_slack, description="when the law asks for negative tension: stop, or clip it to zero"
     )
+    minimum_length: Annotated[
+        float,
+        _non_negative("m", "length at which a retrieval ends (end body docked)", "the minimum length cannot be negative"),
+    ] = _EVENT_DEFAULTS.minimum_length
 
 
 class SimulationTable(_Table):
@@ -496,6 +501,7 @@ _PROBLEM_FIELDS = {
     "initial length rate": "initial.length_rate",
     "on_slack": "events.on_slack",
     "on_target": "events.on_target",
+    "minimum_length": "events.minimum_length",
 }
 
 
@@ -699,6 +705,7 @@ class Scenario(_Table):
                     on_target=self.events.on_target,
                     law_after_target=law_after_target,
                     on_slack=self.events.on_slack,
+                    minimum_length=self.events.minimum_length,
                 ),
                 solver=SolverSettings(
                     engine=simulation.engine, tolerance=simulation.tolerance, max_steps=simulation.max_steps

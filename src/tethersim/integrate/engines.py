@@ -26,12 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from tethersim.integrate.system import SegmentSystem
+from tethersim.integrate.system import DOMAIN_LIMITS, SegmentSystem
 
 __all__ = ["EVENT_NAMES", "HeyokaEngine", "ScipyEngine", "SegmentResult", "cache_directory"]
 
 #: Terminal events an engine can report (see ``SegmentSystem.event_names`` for their order).
-EVENT_NAMES = ("slack", "retension", "target_length")
+EVENT_NAMES = ("slack", "retension", "target_length", *DOMAIN_LIMITS)
 
 
 @dataclass
@@ -139,6 +139,8 @@ class HeyokaEngine:
         if has_target:
             k = system.n_model_pars + 2
             events.append(hy.t_event(variables[system.length_index()] - pars[k]))
+        for limit in system.domain_limits(variables, pars):
+            events.append(hy.t_event(limit, direction=hy.event_direction.negative))
         # heyoka sizes the parameter array to the highest index the expressions use; values
         # the law does not use (e.g. the rate of a uniform programme) are not passed.
         return hy.taylor_adaptive(list(zip(variables, rhs)), [0.0] * system.n_state,
@@ -184,8 +186,16 @@ class HeyokaEngine:
         return "failed"
 
 
+#: scipy's smallest relative tolerance (100 machine epsilons); smaller requests are raised to it.
+RTOL_FLOOR = 100 * np.finfo(float).eps
+
+
 class ScipyEngine:
-    """scipy ``solve_ivp`` DOP853 on the same right-hand side, evaluated with ``math``."""
+    """scipy ``solve_ivp`` DOP853 on the same right-hand side, evaluated with ``math``.
+
+    ``rtol`` is the tolerance (at least :data:`RTOL_FLOOR`); ``atol`` is ``rtol`` times the
+    scale of each integrated variable.
+    """
 
     name = "scipy"
 
@@ -211,7 +221,7 @@ class ScipyEngine:
 
         events, names = [], []
         armed = system.event_names(has_target)
-        active = active & set(armed)
+        active = (active & set(armed)) | set(DOMAIN_LIMITS)
         if "slack" in active:
             events.append(_event(demand, -1.0)), names.append("slack")
         if "retension" in active:
@@ -220,10 +230,22 @@ class ScipyEngine:
             k = system.n_model_pars + 2
             index = system.length_index()
             events.append(_event(lambda t, y: y[index] - pars[k], 0.0)), names.append("target_length")
-        atol = self.tolerance * (np.asarray(self.atol_scale) if self.atol_scale is not None else np.maximum(np.abs(y0), 1.0))
+        for i, name in enumerate(DOMAIN_LIMITS):
+            events.append(_event(lambda t, y, i=i: system.domain_limits(y, pars)[i], -1.0)), names.append(name)
+        rtol = max(self.tolerance, RTOL_FLOOR)
+        atol = rtol * (np.asarray(self.atol_scale) if self.atol_scale is not None else np.maximum(np.abs(y0), 1.0))
         t_end = float(grid[-1])
-        sol = solve_ivp(rhs, (t0, t_end), np.asarray(y0, dtype=float), method="DOP853", t_eval=grid,
-                        events=events or None, rtol=self.tolerance, atol=atol)
+        non_finite_derivative = False
+
+        def checked_rhs(t: float, y: Sequence[float]) -> list[float]:
+            nonlocal non_finite_derivative
+            derivatives = rhs(t, y)
+            if not all(map(math.isfinite, derivatives)):
+                non_finite_derivative = True
+            return derivatives
+
+        sol = solve_ivp(checked_rhs, (t0, t_end), np.asarray(y0, dtype=float), method="DOP853", t_eval=grid,
+                        events=events or None, rtol=rtol, atol=atol)
         states = sol.y.T
         stop = "end"
         stop_time, stop_state = t_end, (states[-1] if len(states) else np.asarray(y0, dtype=float))
@@ -233,7 +255,7 @@ class ScipyEngine:
                     stop, stop_time, stop_state = name, float(t_ev[0]), np.asarray(y_ev[0])
                     break
         elif sol.status == -1:
-            stop = "non_finite" if not np.all(np.isfinite(states)) or "finite" in sol.message else "failed"
+            stop = "non_finite" if non_finite_derivative or not np.all(np.isfinite(states)) else "failed"
             stop_time = float(sol.t[-1]) if len(sol.t) else t0
         finite = np.all(np.isfinite(states), axis=1) if len(states) else np.zeros(0, dtype=bool)
         if len(states) and not finite.all():

@@ -121,12 +121,17 @@ class EventSettings:
     on_slack : {"stop", "clip"}
         When the law asks for negative tension: stop with status ``slack``, or set the
         tension to zero until the law's demand is positive again (each switch located).
+    minimum_length : float
+        Length [m] at which a retrieval ends with status ``retracted`` (the end body is
+        docked). ``0`` leaves only the model's own limit: near ``l = 0`` the angle equation
+        is singular (``I_C -> 0``) and such a run ends as ``non_finite``.
     """
 
     target_length: float | None = None
     on_target: Literal["stop", "switch"] = "stop"
     law_after_target: TensionLaw | None = None
     on_slack: Literal["stop", "clip"] = "stop"
+    minimum_length: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -138,8 +143,9 @@ class SolverSettings:
     engine : {"heyoka", "scipy"}
         Taylor integrator (compiled, default) or scipy ``solve_ivp`` DOP853.
     tolerance : float
-        heyoka: the Taylor tolerance; scipy: ``rtol`` (with ``atol`` = ``tolerance`` times
-        the scale of each state variable).
+        heyoka: the Taylor tolerance; scipy: ``rtol``, raised to scipy's floor of 100
+        machine epsilons (2.2e-14) if smaller, with ``atol`` = ``rtol`` times the scale of
+        each state variable.
     max_steps : int
         Upper bound on the number of steps in one run (0: none).
     """
@@ -190,8 +196,16 @@ class Problem:
             raise ProblemError(f"duration = {self.duration!r} s: must be positive and finite")
         if not (0.0 < self.output_step <= self.duration):
             raise ProblemError(f"output_step = {self.output_step!r} s: must be positive and at most the duration")
+        for name, value in [*vars(self.initial).items(), *vars(self.orbit).items()]:
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ProblemError(f"{name} = {value!r}: must be finite")
         if self.initial.l <= 0.0:
             raise ProblemError(f"initial length = {self.initial.l!r} m: must be positive")
+        if not 0.0 <= self.events.minimum_length < self.initial.l:
+            raise ProblemError(
+                f"minimum_length = {self.events.minimum_length!r} m: must be at least 0 and below the "
+                f"initial length ({self.initial.l!r} m)"
+            )
         if self.initial.l >= self.params.max_length():
             raise ProblemError(f"initial length = {self.initial.l!r} m: exceeds the stored tether ({self.params.max_length()!r} m)")
         for law in (self.law, self.events.law_after_target):
@@ -228,6 +242,8 @@ class RunStatus(enum.Enum):
     TARGET_REACHED = "target_reached: the tether reached its target length"
     SLACK = "slack: the tension law asked for negative tension (the rigid-tether model does not apply)"
     NON_FINITE = "non_finite: the state became NaN or infinite; check the parameters and the step size"
+    RETRACTED = "retracted: the tether was reeled in to its minimum length"
+    MASS_EXHAUSTED = "mass_exhausted: the paid-out tether took all of the spacecraft's mass (m1 = m1_0 - rho l = 0)"
     STEP_LIMIT = "step_limit: the step limit was reached before the end time"
     FAILED = "failed: the integrator could not continue (step size underflow)"
 
@@ -238,8 +254,8 @@ class RunStatus(enum.Enum):
 
     @property
     def ok(self) -> bool:
-        """Whether the run ended as the scenario intended (end time or target)."""
-        return self in (RunStatus.COMPLETED, RunStatus.TARGET_REACHED)
+        """Whether the run ended as the scenario intended (end time, target or minimum length)."""
+        return self in (RunStatus.COMPLETED, RunStatus.TARGET_REACHED, RunStatus.RETRACTED)
 
 
 @dataclass(frozen=True)
@@ -251,7 +267,8 @@ class Event:
     time : float
         Located time [s].
     kind : str
-        ``target_length``, ``slack``, ``retension``, ``law_switch``, ``non_finite``, ``end``.
+        ``target_length``, ``slack``, ``retension``, ``law_switch``, ``retracted``,
+        ``mass_exhausted``, ``non_finite``, ``step_limit``, ``failed``, ``end``.
     detail : str
         One sentence for a person.
     """

@@ -16,7 +16,7 @@ import numpy as np
 from tethersim.control.tension import CallableTension, TensionLaw
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
 from tethersim.integrate.problem import Event, Problem, ProblemError, RunStatus, Trajectory
-from tethersim.integrate.system import Scaling, SegmentSystem
+from tethersim.integrate.system import DOMAIN_LIMITS, Scaling, SegmentSystem
 
 __all__ = ["run"]
 
@@ -117,7 +117,8 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
 
     seg = segments[0]
     tension_on = True
-    pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, seg.target)
+    pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, seg.target,
+                                   ev.minimum_length)
     demand0 = _demand(system, seg.law, t, y, pars, scaling)
     if demand0 < 0.0:
         if ev.on_slack == "stop":
@@ -139,10 +140,12 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
             continue
         engine = _engine(problem, form, seg.law)
         engine_names.add(engine.name)
-        pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, tension_on, seg.target)
+        pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, tension_on, seg.target,
+                                       ev.minimum_length)
         active = {"retension"} if not tension_on else {"slack"}
         if seg.law.kind == "length":
             active = {"slack"}
+        active |= set(DOMAIN_LIMITS)
         if seg.target is not None:
             active.add("target_length")
         kwargs = _callable_closures(system, seg.law, pars, tension_on) if isinstance(seg.law, CallableTension) else {}
@@ -175,6 +178,9 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
         elif result.stop == "retension":
             tension_on = True
             events.append(Event(t_si, "retension", "the law asks for positive tension again: clipping ends"))
+        elif result.stop in DOMAIN_LIMITS:
+            status = RunStatus.RETRACTED if result.stop == "retracted" else RunStatus.MASS_EXHAUSTED
+            events.append(Event(t_si, result.stop, status.value))
         elif result.stop == "target_length":
             events.append(Event(t_si, "target_length", f"the tether reached {seg.target:.6g} m"))
             if ev.on_target == "stop":
@@ -183,7 +189,8 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
                 seg = segments[1]
                 system = SegmentSystem(problem.formulation, form, type(seg.law))
                 events.append(Event(t_si, "law_switch", f"tension law switched to {seg.law.name!r}"))
-                pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, None)
+                pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, None,
+                                               ev.minimum_length)
                 d = _demand(system, seg.law, t, y, pars, scaling)
                 tension_on = d >= 0.0 or ev.on_slack == "stop"
                 if d < 0.0 and ev.on_slack == "stop":
@@ -250,7 +257,8 @@ def _trajectory(problem: Problem, form: str, scaling: Scaling, omega: float, rad
         if not mask.any():
             continue
         system = SegmentSystem(problem.formulation, form, type(segment.law))
-        pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, segment.law, True, segment.target)
+        pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, segment.law, True, segment.target,
+                                       problem.events.minimum_length)
         if isinstance(segment.law, CallableTension):
             demand = np.array([segment.law.function(tt, yy[: system.n_state - 1]) for tt, yy in zip(t_int[mask], y_int[mask])])
         else:

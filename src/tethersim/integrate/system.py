@@ -34,7 +34,9 @@ from tethersim.model.parameters import Parameters
 
 __all__ = ["Scaling", "SegmentSystem"]
 
-N_FIXED_PARS = 3  # omega_ref, tension_on, target_length
+N_FIXED_PARS = 4  # omega_ref, tension_on, target_length, minimum_length
+#: Events that end a run at the limits of its length (see SegmentSystem.domain_limits).
+DOMAIN_LIMITS = ("retracted", "mass_exhausted")
 STATE_OFFSET = {"elliptic": 4, "circular": 0, "dimensionless": 0}
 
 
@@ -94,20 +96,21 @@ class SegmentSystem:
                 (params.Ix - params.Iy) / params.Iz, params.Delta / length_scale)
 
     def parameter_vector(self, params: Parameters, omega: float, omega_ref: float, scaling: Scaling,
-                         law: TensionLaw, tension_on: bool, target_length: float | None) -> list[float]:
+                         law: TensionLaw, tension_on: bool, target_length: float | None,
+                         minimum_length: float) -> list[float]:
         """All runtime parameters, in integration units."""
         target = math.inf if target_length is None else target_length / scaling.length
         return [*self.model_parameters(params, omega, scaling.length), omega_ref * scaling.time,
-                1.0 if tension_on else 0.0, target, *scaling.law_values(law)]
+                1.0 if tension_on else 0.0, target, minimum_length / scaling.length, *scaling.law_values(law)]
 
     # -- expressions ------------------------------------------------------------------
 
-    def _split(self, y: Sequence[Any], pars: Sequence[Any]) -> tuple[list[Any], list[Any], Any, Any, Any, list[Any]]:
+    def _split(self, y: Sequence[Any], pars: Sequence[Any]) -> tuple[list[Any], list[Any], Any, Any, list[Any]]:
         k = self.n_model_pars
         model_pars = list(pars[:k])
-        omega_ref, tension_on, target = pars[k], pars[k + 1], pars[k + 2]
+        omega_ref, tension_on = pars[k], pars[k + 1]
         law_values = list(pars[k + N_FIXED_PARS:])
-        return list(y[: self.n_state - 1]), model_pars, omega_ref, tension_on, target, law_values
+        return list(y[: self.n_state - 1]), model_pars, omega_ref, tension_on, law_values
 
     def _context(self, ns: Any, t: Any, state: list[Any], model_pars: list[Any], omega_ref: Any) -> LawContext:
         o = self.offset
@@ -122,7 +125,7 @@ class SegmentSystem:
 
     def demand(self, ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
         """The tension the law asks for, before clipping (integration units)."""
-        state, model_pars, omega_ref, _, _, law_values = self._split(y, pars)
+        state, model_pars, omega_ref, _, law_values = self._split(y, pars)
         ctx = self._context(ns, t, state, model_pars, omega_ref)
         value = self.law_type.expression(ns, ctx, law_values)
         if self.law_type.kind == "length":
@@ -131,7 +134,7 @@ class SegmentSystem:
 
     def right_hand_side(self, ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
         """Derivatives of the integrated variables under the segment's law."""
-        state, model_pars, omega_ref, tension_on, _, law_values = self._split(y, pars)
+        state, model_pars, omega_ref, tension_on, law_values = self._split(y, pars)
         ctx = self._context(ns, t, state, model_pars, omega_ref)
         value = self.law_type.expression(ns, ctx, law_values)
         if self.law_type.kind == "length":
@@ -168,9 +171,25 @@ class SegmentSystem:
 
     def event_names(self, has_target: bool) -> tuple[str, ...]:
         """Terminal events of the segment, in order: slack and re-tension (if the law's
-        tension can change sign), then the target length."""
+        tension can change sign), the target length, then the two limits of the model's
+        domain (:meth:`domain_limits`)."""
         names: tuple[str, ...] = ("slack", "retension") if self.law_type.can_change_sign else ()
-        return names + (("target_length",) if has_target else ())
+        return names + (("target_length",) if has_target else ()) + DOMAIN_LIMITS
+
+    def domain_limits(self, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
+        """Quantities whose fall through zero ends the run.
+
+        ``retracted``: ``l - minimum_length`` (reeled in to the minimum length).
+        ``mass_exhausted``: the spacecraft mass ``m1 = m1_0 - rho l`` (all of its mass paid
+        out as tether, the model's own limit; never for a massless tether).
+        """
+        l = y[self.offset]
+        minimum_length = pars[self.n_model_pars + 3]
+        if self.form == "dimensionless":
+            m2_bar, rho_bar = pars[0], pars[1]
+            return [l - minimum_length, 1.0 - m2_bar - rho_bar * l]
+        m1_0, rho = pars[0], pars[2]
+        return [l - minimum_length, m1_0 - rho * l]
 
     def length_index(self) -> int:
         """Index of ``l`` (or ``lam``) in the integrated variables."""
