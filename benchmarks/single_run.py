@@ -35,8 +35,12 @@ interpreter, compile cache on disk warm) is measured in a subprocess.
 
 Run from the repository root::
 
-    python benchmarks/single_run.py            # full run (about a minute)
+    python benchmarks/single_run.py            # full run
     python benchmarks/single_run.py --quick    # smoke run: fewer repeats
+    python benchmarks/single_run.py --rtol 1e-9
+
+The first run compiles one heyoka integrator per tolerance of the scan and orbit (cached on
+disk under ``tethersim.integrate.cache_directory()``); later runs take well under a minute.
 
 The last line printed is the speed ratio.
 """
@@ -54,6 +58,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -254,7 +259,7 @@ print(json.dumps({"interpreter": t0 - t_spawn, "imports": t1 - t0, "simulate": t
 """
 
 
-def cold_start(repeats: int) -> dict[str, float]:
+def cold_start(repeats: int) -> dict[str, Any]:
     """Median times [s] of a fresh interpreter running ``tethersim.simulate(demo)`` once.
 
     The first subprocess warms the disk cache and is not counted. ``first_result`` runs from
@@ -286,6 +291,7 @@ class Case:
     heyoka_error: float
     scipy_time: float
     heyoka_time: float
+    best_ratio: float
     heyoka_engine_time: float
     heyoka_steps: int
     scipy_rhs: int
@@ -300,6 +306,7 @@ class Case:
 
     @property
     def ratio(self) -> float:
+        """Median script time over median heyoka time."""
         return self.scipy_time / self.heyoka_time
 
 
@@ -342,8 +349,9 @@ def benchmark_case(name: str, problem: Problem, rtol: float, rounds: int, heyoka
     heyoka_times, scipy_times = interleaved_times(heyoka_run, lambda: scipy_script(problem, rtol),
                                                   rounds, heyoka_per_round)
     return Case(name, scipy_error, tolerance, scan[tolerance], statistics.median(scipy_times),
-                statistics.median(heyoka_times), statistics.median(engine_times), trajectory.n_steps,
-                script.n_rhs, scan, script_check, heyoka_check)
+                statistics.median(heyoka_times), min(scipy_times) / min(heyoka_times),
+                statistics.median(engine_times), trajectory.n_steps, script.n_rhs, scan, script_check,
+                heyoka_check)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -352,7 +360,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="smoke run: fewer repeats")
     parser.add_argument("--rtol", type=float, default=1e-10, help="rtol of the scipy script (default 1e-10)")
     args = parser.parse_args(argv)
-    rounds, per_round, cold_repeats = (1, 5, 1) if args.quick else (3, 10, 3)
+    rounds, per_round, cold_repeats = (1, 5, 1) if args.quick else (5, 6, 3)
 
     cases = [benchmark_case(name, problem, args.rtol, rounds, per_round)
              for name, problem in reference_problems().items()]
@@ -369,18 +377,19 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  heyoka tolerance scan (tol:error): {scan}")
     print()
     header = f"{'orbit':<9} {'scipy rtol':>10} {'error':>8} {'heyoka tol':>10} {'error':>8} " \
-             f"{'scipy [ms]':>10} {'heyoka [ms]':>11} {'engine [ms]':>11} {'steps':>6} {'rhs calls':>9} {'ratio':>7}"
+             f"{'scipy [ms]':>10} {'heyoka [ms]':>11} {'engine [ms]':>11} {'steps':>6} {'rhs calls':>9} {'ratio':>7} {'(min)':>6}"
     print(header)
     print("-" * len(header))
     for c in cases:
         print(f"{c.name:<9} {args.rtol:>10.0e} {c.scipy_error:>8.1e} {c.heyoka_tolerance:>10.0e} {c.heyoka_error:>8.1e} "
               f"{1e3 * c.scipy_time:>10.1f} {1e3 * c.heyoka_time:>11.2f} {1e3 * c.heyoka_engine_time:>11.2f} "
-              f"{c.heyoka_steps:>6d} {c.scipy_rhs:>9d} {c.ratio:>6.0f}x{'' if c.matched else '*'}")
+              f"{c.heyoka_steps:>6d} {c.scipy_rhs:>9d} {c.ratio:>6.0f}x{'' if c.matched else '*'} {c.best_ratio:>5.0f}x")
     if not all(c.matched for c in cases):
         print("* heyoka did not reach the script's error at any tolerance of the scan: the ratio compares "
               "a less accurate heyoka run and overstates its speed")
     print("heyoka [ms]: one call of tethersim.integrate.run; engine [ms]: its integration part (Trajectory.wall_time)")
-    print(f"timing: medians of {rounds * per_round} heyoka runs and {rounds} scipy runs, interleaved, after a warm-up")
+    print(f"timing: medians of {rounds * per_round} heyoka runs and {rounds} scipy runs, interleaved, after a warm-up; "
+          "(min): ratio of the fastest runs")
     print()
     verdict = "within" if cold["first_result"] <= COLD_START_GOAL else "NOT within"
     print(f"cold start (fresh interpreter, disk cache warm, median of {cold_repeats}): first result of "

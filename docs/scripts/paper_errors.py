@@ -204,11 +204,15 @@ def part_d(problem):
     print("(d) First integral K over the demo (3 orbits), elliptic form started on the circular orbit, tolerance 1e-14")
     r = problem.orbit.radius
     orbit = EllipticOrbit(r=r, r_dot=0.0, theta=0.0, theta_dot=problem.reference_rate(), semi_major_axis=r)
-    for f in ("coupled", "corrected", "paper"):
-        ds = simulate(dataclasses.replace(problem, orbit=orbit, formulation=f))
+    law = problem.law
+    doubled = LinearFeedback(a=2 * law.a, b=2 * law.b, c=2 * law.c, l_c=law.l_c)
+    # The paper with the demo law runs away to thousands of km (part b): it is left out here.
+    for name, f, lw in (("coupled", "coupled", law), ("corrected", "corrected", law),
+                        ("paper, gains doubled", "paper", doubled)):
+        ds = simulate(dataclasses.replace(problem, orbit=orbit, formulation=f, law=lw))
         K = ds.first_integral.values
         drift = np.abs(K - K[0]).max() / abs(K[0])
-        print(f"    {f:9s} max |K - K0| / |K0| = {drift:.3e}   (K0 = {K[0]:.9e} kg m^2/s)")
+        print(f"    {name:20s} max |K - K0| / |K0| = {drift:.3e}   (K0 = {K[0]:.9e} kg m^2/s)")
     _, _, I_C, _ = gen.mass_functions(L_STATION, problem.params.m1_0, problem.params.m2, problem.params.rho)
     print(f"    I_C / (m r^2) at 25 km = {I_C / (problem.params.total_mass * r**2):.3e}")
 

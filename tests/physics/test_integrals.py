@@ -86,14 +86,16 @@ def test_work_energy_balance_holds_during_deployment_for_coupled(make_problem) -
 
 @pytest.mark.slow
 def test_work_energy_balance_on_an_elliptic_orbit_holds_to_the_round_off_of_the_orbital_energy(make_problem) -> None:
-    """On an elliptic orbit E = T + Pi carries the orbital energy -mu m / (2a) ~ 1e11 J, whose
-    double-precision round-off, ~|E0| eps per step accumulating as sqrt(steps), is ~1e-7 of
-    the tension's work here: the balance is checked against that floor, not against 1e-9.
+    """On an elliptic orbit E = T + Pi carries the orbital energy -mu m / (2a) ~ 1e11 J. A
+    relative error tol in r per step is an error 2 |E0| tol in E, accumulating as
+    sqrt(steps): ~1e-7 of the tension's work here. The balance is checked against that
+    floor, not against 1e-9 (which the circular form meets).
     """
     problem = deployment(make_problem, orbit=ELLIPTIC)
     trajectory = run(problem)
     energy = derived(trajectory, problem)["energy"]
-    floor = abs(energy[0]) * np.finfo(float).eps * math.sqrt(trajectory.n_steps)
+    tol = max(problem.solver.tolerance, np.finfo(float).eps)
+    floor = 2 * abs(energy[0]) * tol * math.sqrt(trajectory.n_steps)
     residual = np.abs(energy - energy[0] - trajectory.tension_work).max()
     assert residual < floor
 

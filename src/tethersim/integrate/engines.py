@@ -15,6 +15,7 @@ event, reporting which one.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
@@ -71,8 +72,9 @@ def cache_directory() -> Path:
     return Path(base) / "tethersim"
 
 
+@functools.cache
 def _source_fingerprint() -> str:
-    """Hash of the sources that define the compiled right-hand side."""
+    """Hash of the sources that define the compiled right-hand side (computed once per process)."""
     here = Path(__file__).resolve().parent
     files = [here / "system.py", here / "engines.py", here.parent / "model" / "_generated.py",
              here.parent / "model" / "paper.py", here.parent / "control" / "tension.py"]
@@ -83,25 +85,45 @@ def _source_fingerprint() -> str:
 
 
 class HeyokaEngine:
-    """Compiled Taylor integration with heyoka."""
+    """Compiled Taylor integration with heyoka.
+
+    heyoka controls the error of the whole state against ``tol * max(1, |state|_inf)``, so
+    a state in SI units (``r ~ 7e6 m``) would leave the angles ``1e7`` times less accurate
+    than the tolerance. The engine therefore integrates ``z_i = y_i / scale_i`` in
+    ``tau = t / time_scale``, with the scales (runtime parameters, so that the compiled
+    integrator stays shared) chosen so that every variable is of order one.
+
+    Parameters
+    ----------
+    tolerance : float
+        Taylor tolerance on the scaled variables.
+    scales : sequence of float
+        Scale of each integrated variable, in integration units.
+    time_scale : float
+        Scale of time, in integration units (``1 / omega`` for the dimensional forms).
+    max_steps : int
+        Step limit of one propagation (0: none).
+    """
 
     name = "heyoka"
     _memory: dict[str, Any] = {}
 
-    def __init__(self, tolerance: float, max_steps: int = 0) -> None:
+    def __init__(self, tolerance: float, scales: Sequence[float], time_scale: float, max_steps: int = 0) -> None:
         self.tolerance = tolerance
+        self.scales = np.asarray(scales, dtype=float)
+        self.time_scale = float(time_scale)
         self.max_steps = max_steps
 
-    def _key(self, system: SegmentSystem, has_target: bool) -> str:
+    def _key(self, system: SegmentSystem, has_target: bool, n_pars: int) -> str:
         import heyoka as hy
 
         text = "|".join([hy.__version__, _source_fingerprint(), system.formulation, system.form,
-                         system.law_type.__name__, str(has_target), repr(self.tolerance)])
+                         system.law_type.__name__, str(has_target), str(n_pars), repr(self.tolerance)])
         return hashlib.sha256(text.encode()).hexdigest()[:24]
 
     def integrator(self, system: SegmentSystem, has_target: bool, n_pars: int) -> Any:
         """The compiled integrator of a segment (from the memory or disk cache, else compiled)."""
-        key = self._key(system, has_target)
+        key = self._key(system, has_target, n_pars)
         ta = self._memory.get(key)
         if ta is not None:
             return ta
@@ -124,53 +146,61 @@ class HeyokaEngine:
         return ta
 
     def _compile(self, system: SegmentSystem, has_target: bool, n_pars: int) -> Any:
+        """Compile the scaled system; parameters: the segment's, then the scales, then the time scale."""
         import heyoka as hy
 
-        names = [f"y{i}" for i in range(system.n_state)]
-        variables = list(hy.make_vars(*names))
+        z = list(hy.make_vars(*[f"z{i}" for i in range(system.n_state)]))
         pars = [hy.par[i] for i in range(n_pars)]
-        rhs = system.right_hand_side(hy, hy.time, variables, pars)
+        scales = [hy.par[n_pars + i] for i in range(system.n_state)]
+        time_scale = hy.par[n_pars + system.n_state]
+        y = [s * zi for s, zi in zip(scales, z)]
+        t = time_scale * hy.time
+        rhs = system.right_hand_side(hy, t, y, pars)
+        scaled_rhs = [time_scale * f / s for f, s in zip(rhs, scales)]
         events = []
         names = system.event_names(has_target)
-        if "slack" in names:
-            demand = system.demand(hy, hy.time, variables, pars)
-            events.append(hy.t_event(demand, direction=hy.event_direction.negative))
-            events.append(hy.t_event(demand, direction=hy.event_direction.positive))
+        if "tension_zero" in names:
+            # One event in both directions: whether a crossing is a slack or a re-tension
+            # depends on the state of the clip, which the caller knows.
+            events.append(hy.t_event(system.demand(hy, t, y, pars)))
         if has_target:
             k = system.n_model_pars + 2
-            events.append(hy.t_event(variables[system.length_index()] - pars[k]))
-        for limit in system.domain_limits(variables, pars):
+            events.append(hy.t_event(y[system.length_index()] - pars[k]))
+        for limit in system.domain_limits(y, pars):
             events.append(hy.t_event(limit, direction=hy.event_direction.negative))
-        # heyoka sizes the parameter array to the highest index the expressions use; values
-        # the law does not use (e.g. the rate of a uniform programme) are not passed.
-        return hy.taylor_adaptive(list(zip(variables, rhs)), [0.0] * system.n_state,
-                                  t_events=events, tol=self.tolerance)
+        return hy.taylor_adaptive(list(zip(z, scaled_rhs)), [0.0] * system.n_state,
+                                  pars=[1.0] * (n_pars + system.n_state + 1), t_events=events, tol=self.tolerance)
 
     def propagate(self, system: SegmentSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
-                  grid: np.ndarray, has_target: bool, active: set[str]) -> SegmentResult:
+                  grid: np.ndarray, has_target: bool, active: set[str], resume: bool = False) -> SegmentResult:
         """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at any event.
 
-        All events of the compiled integrator are armed; ``active`` is for the interface
-        only, and the caller ignores an event that cannot act in its state.
+        All events of the compiled integrator are armed; ``active`` tells whether a zero of
+        the law's demand is a slack or a re-tension, and the caller ignores an event that
+        cannot act in its state. With
+        ``resume``, the integrator goes on from where its last propagation stopped (the
+        same ``t0, y0``), keeping the event cooldowns so that the event it stopped at does
+        not trigger again at once.
         """
         import heyoka as hy
 
         ta = self.integrator(system, has_target, len(pars))
-        resuming = ta.time == t0 and np.array_equal(ta.state, y0)
-        ta.time = t0
-        ta.state[:] = y0
-        ta.pars[:] = pars[: len(ta.pars)]
-        if not resuming and ta.with_events:
-            # A fresh start; when resuming after an event, the cooldowns keep it from
-            # triggering again at the same instant.
-            ta.reset_cooldowns()
-        full_grid = np.concatenate([[t0], grid])
+        T, S = self.time_scale, self.scales
+        ta.pars[:] = [*pars, *S, T][: len(ta.pars)]
+        if not resume:
+            ta.time = t0 / T
+            ta.state[:] = np.asarray(y0, dtype=float) / S
+            if ta.with_events:
+                ta.reset_cooldowns()
+        full_grid = np.concatenate([[ta.time], np.asarray(grid) / T])
         outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=self.max_steps)
         reached = out.shape[0]
         # The first row is the start of this call, which the caller has already recorded.
         stop = self._outcome_name(hy, outcome, system.event_names(has_target))
-        return SegmentResult(full_grid[1:reached], out[1:reached], stop, float(ta.time),
-                             np.array(ta.state, dtype=float), int(n_steps))
+        if stop == "tension_zero":
+            stop = "retension" if "retension" in active else "slack"
+        return SegmentResult(np.asarray(grid[: reached - 1], dtype=float), out[1:reached] * S, stop,
+                             float(ta.time) * T, np.array(ta.state, dtype=float) * S, int(n_steps))
 
     @staticmethod
     def _outcome_name(hy: Any, outcome: Any, event_names: tuple[str, ...]) -> str:
@@ -194,21 +224,25 @@ class ScipyEngine:
     """scipy ``solve_ivp`` DOP853 on the same right-hand side, evaluated with ``math``.
 
     ``rtol`` is the tolerance (at least :data:`RTOL_FLOOR`); ``atol`` is ``rtol`` times the
-    scale of each integrated variable.
+    scale of each integrated variable (the same scales as the heyoka engine's).
     """
 
     name = "scipy"
 
-    def __init__(self, tolerance: float, max_steps: int = 0, atol_scale: Sequence[float] | None = None) -> None:
+    def __init__(self, tolerance: float, scales: Sequence[float], max_steps: int = 0) -> None:
         self.tolerance = tolerance
+        self.scales = np.asarray(scales, dtype=float)
         self.max_steps = max_steps
-        self.atol_scale = atol_scale
 
     def propagate(self, system: SegmentSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
-                  grid: np.ndarray, has_target: bool, active: set[str],
+                  grid: np.ndarray, has_target: bool, active: set[str], resume: bool = False,
                   rhs: Callable[[float, Sequence[float]], list[float]] | None = None,
                   demand: Callable[[float, Sequence[float]], float] | None = None) -> SegmentResult:
-        """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at an active event."""
+        """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at an active event.
+
+        Each call starts afresh from ``(t0, y0)`` (``resume`` changes nothing here); only the
+        events that can act in the current state are armed, so none triggers again at ``t0``.
+        """
         from scipy.integrate import solve_ivp
 
         pars = list(pars)
@@ -220,8 +254,11 @@ class ScipyEngine:
                 return system.demand(math, t, y, pars)
 
         events, names = [], []
-        armed = system.event_names(has_target)
-        active = (active & set(armed)) | set(DOMAIN_LIMITS)
+        if not system.law_type.can_change_sign:
+            active = active - {"slack", "retension"}
+        if not has_target:
+            active = active - {"target_length"}
+        active = active | set(DOMAIN_LIMITS)
         if "slack" in active:
             events.append(_event(demand, -1.0)), names.append("slack")
         if "retension" in active:
@@ -233,7 +270,7 @@ class ScipyEngine:
         for i, name in enumerate(DOMAIN_LIMITS):
             events.append(_event(lambda t, y, i=i: system.domain_limits(y, pars)[i], -1.0)), names.append(name)
         rtol = max(self.tolerance, RTOL_FLOOR)
-        atol = rtol * (np.asarray(self.atol_scale) if self.atol_scale is not None else np.maximum(np.abs(y0), 1.0))
+        atol = rtol * self.scales
         t_end = float(grid[-1])
         non_finite_derivative = False
 

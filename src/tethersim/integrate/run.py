@@ -52,25 +52,35 @@ def _orbit_state(problem: Problem) -> tuple[float, float, float, float]:
 
 def _engine(problem: Problem, form: str, law: TensionLaw) -> HeyokaEngine | ScipyEngine:
     settings = problem.solver
+    scales, time_scale = _variable_scales(problem, form)
     if settings.engine == "heyoka" and law.compiled:
-        return HeyokaEngine(settings.tolerance, settings.max_steps)
-    return ScipyEngine(settings.tolerance, settings.max_steps, atol_scale=_atol_scale(problem, form))
+        return HeyokaEngine(settings.tolerance, scales, time_scale, settings.max_steps)
+    return ScipyEngine(settings.tolerance, scales, settings.max_steps)
 
 
-def _atol_scale(problem: Problem, form: str) -> np.ndarray:
-    """Absolute-tolerance scale of each integrated variable for the scipy engine."""
+def _variable_scales(problem: Problem, form: str) -> tuple[np.ndarray, float]:
+    """Scale of each integrated variable and of time, in integration units.
+
+    Lengths scale with the largest length of the problem (initial, target or commanded),
+    rates with that length times the reference rate omega, angles with 1 rad (the true
+    anomaly with the total angle of the run), the work with ``m2 (omega l)^2``, time with
+    ``1 / omega``. Both engines use them: heyoka integrates the scaled variables, scipy
+    takes them as the scale of its absolute tolerance.
+    """
     omega = problem.reference_rate()
-    lengths = [problem.initial.l, problem.events.target_length or 0.0]
-    law_length = getattr(problem.law, "l_c", 0.0)
-    l_scale = max(lengths + [law_length, 1.0])
-    if form == "elliptic":
-        r = _orbit_state(problem)[0]
-        tether = [l_scale, l_scale * omega, 1.0, omega, 1.0, omega]
-        return np.array([r, r * omega, 1.0, omega, *tether, 1.0])
+    l_scale = max(problem.initial.l, problem.events.target_length or 0.0, getattr(problem.law, "l_c", 0.0), 1.0)
+    work = problem.params.m2 * (omega * l_scale) ** 2
+    if form == "dimensionless":
+        L = problem.orbit.radius  # type: ignore[union-attr]
+        m = problem.params.total_mass
+        lam = l_scale / L
+        return np.array([lam, lam, 1.0, 1.0, 1.0, 1.0, work / (m * omega**2 * L**2)]), 1.0
+    tether = [l_scale, l_scale * omega, 1.0, omega, 1.0, omega]
     if form == "circular":
-        return np.array([l_scale, l_scale * omega, 1.0, omega, 1.0, omega, 1.0])
-    L = problem.orbit.radius  # type: ignore[union-attr]
-    return np.array([l_scale / L, l_scale / L, 1.0, 1.0, 1.0, 1.0, 1e-12])
+        return np.array([*tether, work]), 1.0 / omega
+    r = _orbit_state(problem)[0]
+    turns = max(1.0, omega * problem.duration)
+    return np.array([r, r * omega, turns, omega, *tether, work]), 1.0 / omega
 
 
 def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Trajectory:
@@ -132,6 +142,7 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
 
     chunks = _chunks(grid, 50 if progress is not None else 1)
     chunk_index = 0
+    resume = False
     while status is RunStatus.COMPLETED and chunk_index < len(chunks):
         chunk = chunks[chunk_index]
         remaining = chunk[chunk > t * (1 + 1e-15) + 1e-300]
@@ -149,7 +160,9 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
         if seg.target is not None:
             active.add("target_length")
         kwargs = _callable_closures(system, seg.law, pars, tension_on) if isinstance(seg.law, CallableTension) else {}
-        result: SegmentResult = engine.propagate(system, pars, y, t, remaining, seg.target is not None, active, **kwargs)
+        result: SegmentResult = engine.propagate(system, pars, y, t, remaining, seg.target is not None, active,
+                                                 resume=resume, **kwargs)
+        resume = True  # from here on, the same segment goes on from where this propagation stopped
         n_steps += result.n_steps
         _append(times, states, flags, seg_ids, result.times, result.states, tension_on, seg.index)
         t, y = result.stop_time, result.stop_state
@@ -188,6 +201,7 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
             else:
                 seg = segments[1]
                 system = SegmentSystem(problem.formulation, form, type(seg.law))
+                resume = False
                 events.append(Event(t_si, "law_switch", f"tension law switched to {seg.law.name!r}"))
                 pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, None,
                                                ev.minimum_length)

@@ -170,10 +170,10 @@ class SegmentSystem:
         return getattr(gen, f"{self.formulation}_tension_power")(full, placeholder, tension, ns)
 
     def event_names(self, has_target: bool) -> tuple[str, ...]:
-        """Terminal events of the segment, in order: slack and re-tension (if the law's
-        tension can change sign), the target length, then the two limits of the model's
-        domain (:meth:`domain_limits`)."""
-        names: tuple[str, ...] = ("slack", "retension") if self.law_type.can_change_sign else ()
+        """Terminal events of the segment, in order: the law's demand crossing zero (if its
+        tension can change sign; a slack while taut, a re-tension while clipped), the
+        target length, then the two limits of :meth:`domain_limits`."""
+        names: tuple[str, ...] = ("tension_zero",) if self.law_type.can_change_sign else ()
         return names + (("target_length",) if has_target else ()) + DOMAIN_LIMITS
 
     def domain_limits(self, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
