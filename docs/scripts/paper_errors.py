@@ -275,9 +275,42 @@ def part_neglected(problem):
           f"largest over the demo: {correction.max():.3e} N; max P = {ds.tension.values.max():.4f} N")
 
 
+# --- the order estimate of the quasi-steady test -------------------------------------------
+
+
+def part_quasi_steady(problem):
+    """The heavy-tether case of tests/physics/test_analytic.py, on the demo spacecraft with Delta = 0."""
+    print("Quasi-steady deflection, heavy tether (rho = 1e-2 kg/m, Delta = 0, l = 5 -> 10 km, tolerance 1e-15)")
+    params = dataclasses.replace(problem.params, rho=1e-2, Delta=0.0)
+    w = problem.reference_rate()
+
+    def phi_qs(l, rate):
+        _, _, I_C, dI_C = gen.mass_functions(l, params.m1_0, params.m2, params.rho)
+        return -0.5 * np.arcsin(2 / (3 * w) * dI_C * rate / I_C)
+
+    l0, l1 = 5e3, 10e3  # m
+    for rate in (0.25, 0.5):  # m/s
+        duration = (l1 - l0) / rate
+        h = 1.0  # s, central difference for the initial rate of phi_qs
+        phi0 = float(phi_qs(l0, rate))
+        phi_dot0 = float((phi_qs(l0 + rate * h, rate) - phi_qs(l0 - rate * h, rate)) / (2 * h))
+        pb = dataclasses.replace(
+            problem, params=params, law=UniformDeployment(rate=rate), duration=duration, output_step=duration / 400,
+            initial=InitialTetherState(l0, rate, phi0, phi_dot0, 0.0, 0.0),
+            events=dataclasses.replace(problem.events, on_slack="stop"),
+            solver=dataclasses.replace(problem.solver, tolerance=1e-15))
+        tr = run(pb)
+        l, phi = tr.state[:, 4], tr.state[:, 6]
+        eps = rate / (w * l0)
+        deviation = float(np.abs(phi - phi_qs(l, rate)).max())
+        massless = float(np.abs(phi + 0.5 * np.arcsin(4 * rate / (3 * w * l))).max())
+        print(f"    l_dot = {rate} m/s: eps = {eps:.4f}, max|phi - phi_qs| = {deviation:.3e} rad = {deviation / eps**3:.3f} eps^3, "
+              f"max|phi - phi_massless| = {massless:.3e} rad, ratio = {deviation / massless / eps**2:.3f} eps^2")
+
+
 def main():
     problem = demo_problem()
-    for part in (part_a, part_b, part_c, part_d, part_e, part_neglected):
+    for part in (part_a, part_b, part_c, part_d, part_e, part_neglected, part_quasi_steady):
         part(problem)
         print()
 

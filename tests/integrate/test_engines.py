@@ -95,3 +95,12 @@ def test_cache_directory_follows_the_environment(tmp_path, monkeypatch) -> None:
 def test_repeated_runs_are_bit_identical(demo_problem) -> None:
     short = replace(demo_problem, duration=1200.0)
     np.testing.assert_array_equal(run(short).state, run(short).state)
+
+
+def test_entries_compiled_from_other_sources_are_removed(demo_problem, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("TETHERSIM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(HeyokaEngine, "_memory", {})
+    stale = tmp_path / "heyoka-0000000000000000-old.pickle"
+    stale.write_bytes(b"compiled by another version")
+    run(replace(demo_problem, duration=600.0))
+    assert not stale.exists()

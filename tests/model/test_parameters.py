@@ -64,3 +64,4 @@ def test_tuple_order_is_that_of_the_generated_code() -> None:
 
 def test_catalogue_earth_uses_the_wgs84_radius() -> None:
     assert CENTRAL_BODIES["earth"].radius == 6378137.0
+

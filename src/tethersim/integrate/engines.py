@@ -74,14 +74,25 @@ def cache_directory() -> Path:
 
 @functools.cache
 def _source_fingerprint() -> str:
-    """Hash of the sources that define the compiled right-hand side (computed once per process)."""
+    """Hash of heyoka's version and of the sources that define the compiled right-hand side
+    (computed once per process)."""
+    import heyoka as hy
+
     here = Path(__file__).resolve().parent
     files = [here / "system.py", here / "engines.py", here.parent / "model" / "_generated.py",
              here.parent / "model" / "paper.py", here.parent / "control" / "tension.py"]
-    digest = hashlib.sha256()
+    digest = hashlib.sha256(hy.__version__.encode())
     for f in files:
         digest.update(f.read_bytes())
     return digest.hexdigest()[:16]
+
+
+def _remove_stale_entries(folder: Path) -> None:
+    """Delete cached integrators compiled from other sources (another tethersim or heyoka)."""
+    current = f"heyoka-{_source_fingerprint()}-"
+    for entry in folder.glob("heyoka-*.pickle"):
+        if not entry.name.startswith(current):
+            entry.unlink(missing_ok=True)
 
 
 class HeyokaEngine:
@@ -115,9 +126,7 @@ class HeyokaEngine:
         self.max_steps = max_steps
 
     def _key(self, system: SegmentSystem, has_target: bool, n_pars: int) -> str:
-        import heyoka as hy
-
-        text = "|".join([hy.__version__, _source_fingerprint(), system.formulation, system.form,
+        text = "|".join([_source_fingerprint(), system.formulation, system.form,
                          system.law_type.__name__, str(has_target), str(n_pars), repr(self.tolerance)])
         return hashlib.sha256(text.encode()).hexdigest()[:24]
 
@@ -127,7 +136,7 @@ class HeyokaEngine:
         ta = self._memory.get(key)
         if ta is not None:
             return ta
-        path = cache_directory() / f"heyoka-{key}.pickle"
+        path = cache_directory() / f"heyoka-{_source_fingerprint()}-{key}.pickle"
         if path.exists():
             try:
                 ta = pickle.loads(path.read_bytes())
@@ -140,6 +149,7 @@ class HeyokaEngine:
                 tmp = path.with_suffix(f".{os.getpid()}.tmp")
                 tmp.write_bytes(pickle.dumps(ta))
                 tmp.replace(path)
+                _remove_stale_entries(path.parent)
             except OSError:
                 pass  # caching is an optimisation; a read-only home is not an error
         self._memory[key] = ta
