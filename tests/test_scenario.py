@@ -26,7 +26,7 @@ DEMO_IN_SI = {
     "tether": {"linear_density": 2e-4},
     "orbit": {"kind": "circular", "altitude": 330_000.0},
     "initial": {"length": 100.0, "length_rate": 3.0, "phi": 0.0, "phi_rate": 0.0, "alpha": 0.0, "alpha_rate": 0.0},
-    "tension": {"law": "linear_feedback", "a": 4.0, "b": 3.0, "c": 3.11, "l_c": 25_000.0},
+    "tension": {"law": "linear_feedback", "a": 4.0, "b": 3.0, "c": 3.1145, "l_c": 25_000.0},
     "events": {"on_slack": "clip"},
     "simulation": {"duration_orbits": 3, "output_step": 10.0},
 }

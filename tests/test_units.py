@@ -5,7 +5,7 @@ import math
 import numpy.testing as npt
 import pytest
 
-from tethersim.units import UnitError, describe_unit, registry, to_si
+from tethersim.units import UnitError, unit_description, registry, to_si
 
 
 @pytest.mark.parametrize(
@@ -95,4 +95,4 @@ def test_the_registry_is_created_once():
     ],
 )
 def test_units_are_described_with_their_dimension(unit, description):
-    assert describe_unit(unit) == description
+    assert unit_description(unit) == description

@@ -4,8 +4,8 @@ Run from anywhere::
 
     python docs/scripts/paper_errors.py
 
-Every number quoted in ``docs/model.md`` (sections "How large the paper's errors are" and
-"What the model neglects") is printed by this script. All runs start from the demo scenario
+Every measured number quoted in ``docs/model.md`` (sections 5, 6, 7.2, 7.5 and 8) is printed
+by this script. All runs start from the demo scenario
 ``examples/demo.toml`` (heyoka engine, Taylor tolerance 1e-14 as in the scenario, unless a
 line says otherwise); every variation is a ``dataclasses.replace`` of that Problem.
 """
@@ -13,6 +13,7 @@ line says otherwise); every variation is a ``dataclasses.replace`` of that Probl
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -85,6 +86,7 @@ def summarise(ds):
         beta_max=deg(float(np.abs(ds.spacecraft_vertical_angle.values).max())),
         t_2lc=float(ds.time.values[beyond[0]]) if beyond.size else math.nan,
         status=ds.attrs["status"],
+        retension=[e["time"] for e in json.loads(ds.attrs["events"]) if e["kind"] == "retension"],
     )
 
 
@@ -97,12 +99,20 @@ def part_b(problem):
         ("paper, demo law", dataclasses.replace(problem, formulation="paper")),
         ("paper, gains a, b, c doubled", dataclasses.replace(problem, formulation="paper", law=doubled)),
     ]
+    w = problem.reference_rate()
+    m_star = lambda l: gen.mass_functions(l, problem.params.m1_0, problem.params.m2, problem.params.rho)[2] / l**2  # noqa: E731
+    c_exact = equilibrium_tension_formula(problem, law.l_c) / (m_star(law.l_c) * w**2 * law.l_c)
+    station = brentq(lambda l: m_star(l) * w**2 * (law.a * (l - law.l_c) + law.c * law.l_c)
+                     - hold_tension("coupled", problem, l), 1e3, 1e5, xtol=1e-9)  # m
+    print(f"    P_eq / (m_star omega^2 l_c) = {c_exact:.5f} (demo c = {law.c}); station of the demo law under coupled: "
+          f"{station:.3f} m")
     print(f"    {'case':30s} {'l_final [m]':>14s} {'max|phi| [deg]':>14s} {'phi_end [deg]':>13s} "
           f"{'max P [N]':>12s} {'max|alpha| [deg]':>16s} {'max|phi+alpha| [deg]':>20s} {'l > 2 l_c at [s]':>16s}")
     for name, pb in cases:
         s = summarise(simulate(pb))
         print(f"    {name:30s} {s['l_final']:14.6g} {s['phi_max']:14.4f} {s['phi_final']:13.4f} {s['P_max']:12.6g} "
-              f"{s['alpha_max']:16.4f} {s['beta_max']:20.4f} {s['t_2lc']:16.6g}   ({s['status']})")
+              f"{s['alpha_max']:16.4f} {s['beta_max']:20.4f} {s['t_2lc']:16.6g}   ({s['status']}; "
+              f"tension clipped to 0 until t = {', '.join(f'{t:.1f}' for t in s['retension'])} s)")
 
 
 # --- (c) the body gravity gradient and the tension moment -------------------------------------
@@ -118,18 +128,18 @@ def body_acceleration(formulation, problem, l, phi, alpha, P, Delta=None):
 def body_equilibrium(formulation, problem, l, phi, P, Delta=None):
     """Spacecraft angle alpha [rad] at which its absolute acceleration vanishes, tether frozen at phi."""
     f = lambda a: body_acceleration(formulation, problem, l, phi, a, P, Delta)  # noqa: E731
-    return brentq(f, -1.2, 1.2, xtol=1e-15)
+    return brentq(f, -1.2, 1.2, xtol=1e-15)  # rad
 
 
 def body_frequency(formulation, problem, l, phi, alpha, P, Delta=None, h=1e-6):
-    """sqrt(-d(body acceleration)/d alpha) [rad/s] with the tether frozen at phi."""
+    """sqrt(-d(body acceleration)/d alpha) [rad/s] with the tether frozen at phi; ``h`` is the step [rad]."""
     k = -(body_acceleration(formulation, problem, l, phi, alpha + h, P, Delta)
           - body_acceleration(formulation, problem, l, phi, alpha - h, P, Delta)) / (2 * h)
     return math.sqrt(k)
 
 
 def stiffness(formulation, problem, l, P, h=1e-7):
-    """K with q_ddot = -K q for q = (phi, alpha), length frozen, from the generated equations."""
+    """K [s^-2] with q_ddot = -K q for q = (phi, alpha), length frozen; ``h`` is the step [rad]."""
     K = np.empty((2, 2))
     params = circular_params(problem)
     eqs = equations(formulation, "circular")
@@ -168,7 +178,7 @@ def part_c(problem):
     w = problem.reference_rate()
     l = L_STATION
     P = equilibrium_tension_formula(problem, l)
-    phi = math.radians(10.0)
+    phi = math.radians(10.0)  # rad
     deg = math.degrees
     print(f"(c) Spacecraft moments and attitude, tether frozen at 25 km, P = P_eq = {P:.6f} N, omega = {w:.9e} rad/s")
     p = problem.params.as_tuple()
@@ -180,13 +190,18 @@ def part_c(problem):
             gg = getattr(gen, f"{f}_gravity_gradient_moment")(state, p, math)
             print(f"      {f:8s} tension moment = {tm:+.6e} N m   gravity-gradient moment = {gg:+.6e} N m")
     print("    Equilibrium attitude of the spacecraft for a tether frozen at phi = 10 deg:")
-    for Delta in (None, 0.0):
+    for Delta in (None, 0.0):  # m (None: the demo's 1.2 m)
         tag = "Delta = 1.2 m" if Delta is None else "Delta = 0    "
         for f in ("coupled", "paper"):
             a = body_equilibrium(f, problem, l, phi, P, Delta)
             fr = body_frequency(f, problem, l, phi, a, P, Delta)
             print(f"      {tag} {f:8s} alpha = {deg(a):+9.4f} deg  phi + alpha = {deg(phi + a):+9.4f} deg  "
                   f"body frequency = {fr:.6e} rad/s = {fr / w:.5f} omega")
+    _, _, I_C, _ = gen.mass_functions(l, problem.params.m1_0, problem.params.m2, problem.params.rho)
+    pr = problem.params
+    k_t, k_b, g_b = P * pr.Delta / I_C, P * pr.Delta / pr.Iz, 3 * w**2 * (pr.Iy - pr.Ix) / pr.Iz
+    print(f"    Stiffness terms at 25 km: k_t = {k_t:.3e} s^-2, k_b = {k_b:.4e} s^-2, g_b = {g_b:.4e} s^-2, "
+          f"Omega_alpha = sqrt(k_b + k_t + g_b) = {math.sqrt(k_b + k_t + g_b) / w:.4f} omega, Iz / I_C = {pr.Iz / I_C:.2e}")
     print("    Locked 25 km tether, phi = alpha = 0, each formulation with the tension its length equation needs:")
     for f in ("coupled", "paper"):
         Ph = hold_tension(f, problem, l)
@@ -281,7 +296,7 @@ def part_neglected(problem):
 def part_quasi_steady(problem):
     """The heavy-tether case of tests/physics/test_analytic.py, on the demo spacecraft with Delta = 0."""
     print("Quasi-steady deflection, heavy tether (rho = 1e-2 kg/m, Delta = 0, l = 5 -> 10 km, tolerance 1e-15)")
-    params = dataclasses.replace(problem.params, rho=1e-2, Delta=0.0)
+    params = dataclasses.replace(problem.params, rho=1e-2, Delta=0.0)  # kg/m, m
     w = problem.reference_rate()
 
     def phi_qs(l, rate):
@@ -308,9 +323,17 @@ def part_quasi_steady(problem):
               f"max|phi - phi_massless| = {massless:.3e} rad, ratio = {deviation / massless / eps**2:.3f} eps^2")
 
 
+def part_groups(problem):
+    p, L = problem.params, problem.orbit.radius
+    m = p.total_mass
+    print("Dimensionless groups of the demo (L = orbit radius)")
+    print(f"    m2_bar = {p.m2 / m:.4e}, rho_bar = {p.rho * L / m:.5f}, j_z = {p.Iz / (m * L**2):.3e}, "
+          f"kappa = {(p.Ix - p.Iy) / p.Iz}, delta = {p.Delta / L:.3e}, lam(25 km) = {L_STATION / L:.3e}")
+
+
 def main():
     problem = demo_problem()
-    for part in (part_a, part_b, part_c, part_d, part_e, part_neglected, part_quasi_steady):
+    for part in (part_a, part_b, part_c, part_d, part_e, part_neglected, part_quasi_steady, part_groups):
         part(problem)
         print()
 

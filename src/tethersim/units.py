@@ -30,7 +30,7 @@ import tokenize
 
 import pint
 
-__all__ = ["DIMENSIONLESS", "UnitError", "describe_unit", "registry", "to_si"]
+__all__ = ["DIMENSIONLESS", "UnitError", "unit_description", "registry", "to_si"]
 
 #: A number at the start of a quantity string: decimal or scientific notation, NaN or infinity
 #: (the last two are recognised so that they can be rejected with a clear message).
@@ -70,7 +70,7 @@ def registry() -> pint.UnitRegistry:
     return pint.UnitRegistry()
 
 
-def describe_unit(unit: str) -> str:
+def unit_description(unit: str) -> str:
     """Describe an SI unit for an error message, e.g. ``"kg/m ([mass] / [length])"``.
 
     Parameters
@@ -123,7 +123,7 @@ def to_si(value: object, unit: str) -> float:
         raise UnitError(value, expected)
     converted = _convert_text(value, unit) if isinstance(value, str) else _as_float(value)
     if not math.isfinite(converted):
-        raise UnitError(value, f"not finite; expected a finite value in {describe_unit(unit)}")
+        raise UnitError(value, f"not finite; expected a finite value in {unit_description(unit)}")
     return converted
 
 
@@ -151,12 +151,12 @@ def _convert_text(text: str, unit: str) -> float:
     given_angle, target_angle = _angle_power(given_unit), _angle_power(target_unit)
     if given_angle != target_angle:
         problem = "lacks an angle unit (such as rad or deg)" if target_angle else "carries an angle unit"
-        raise UnitError(text, f"{problem}; expected {describe_unit(unit)}")
+        raise UnitError(text, f"{problem}; expected {unit_description(unit)}")
     try:
         return float(registry().Quantity(number, given_unit).m_as(target_unit))
     except pint.DimensionalityError:
         dimensionality = registry().get_dimensionality(given_unit)
-        raise UnitError(text, f"has dimension {dimensionality}; expected {describe_unit(unit)}") from None
+        raise UnitError(text, f"has dimension {dimensionality}; expected {unit_description(unit)}") from None
 
 
 def _angle_power(unit: pint.Unit) -> int:

@@ -11,7 +11,6 @@ from tethersim.model import Parameters, accelerations, circular_accelerations, e
 VALID = dict(m1_0=6000.0, m2=20.0, rho=2e-4, Ix=3000.0, Iy=12000.0, Iz=12000.0, Delta=1.0, mu=3.986004418e14)
 
 
-
 def test_public_accelerations_match_the_generated_coupled_equations() -> None:
     params = Parameters(**VALID)
     r = 6.708e6

@@ -310,4 +310,4 @@ def test_first_integral_is_dL_dtheta_dot(seed: int) -> None:
 def test_generated_module_is_up_to_date() -> None:
     from tethersim.symbolic import codegen
 
-    assert codegen.TARGET.read_text() == codegen.generate()
+    assert codegen.TARGET.read_text() == codegen.module_text()

@@ -102,7 +102,7 @@ def _forms() -> dict[str, dict]:
     }
 
 
-def generate() -> str:
+def module_text() -> str:
     """The full text of the generated module."""
     s = d.state_symbols()
     _SEEN.clear()
@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="fail if the committed module is stale")
     args = parser.parse_args(argv)
-    text = generate()
+    text = module_text()
     if args.check:
         current = TARGET.read_text() if TARGET.exists() else ""
         if current != text:
