@@ -162,24 +162,24 @@ def test_paying_out_the_whole_spacecraft_mass_ends_the_run(make_problem, engine)
     assert trajectory.status is RunStatus.MASS_EXHAUSTED
 
 
-def test_a_law_returning_nan_ends_the_run_as_non_finite(make_problem) -> None:
-    def failing(t: float, state) -> float:
-        return 1.0 if t < 300.0 else math.nan
-
-    problem = make_problem(CallableTension(failing), duration=PERIOD, output_step=60.0, l=1e3, engine="scipy",
-                           tolerance=3e-14)
-    trajectory = run(problem)
-    assert trajectory.status is RunStatus.NON_FINITE
+def tension_failing_after_300_s(t: float, state) -> float:
+    """A Python law that returns NaN after 300 s [N]."""
+    return 1.0 if t < 300.0 else math.nan
 
 
-def test_a_non_finite_run_keeps_its_finite_samples(make_problem) -> None:
-    def failing(t: float, state) -> float:
-        return 1.0 if t < 300.0 else math.nan
+@pytest.fixture
+def failing_run(make_problem):
+    problem = make_problem(CallableTension(tension_failing_after_300_s), duration=PERIOD, output_step=60.0, l=1e3,
+                           engine="scipy", tolerance=3e-14)
+    return run(problem)
 
-    problem = make_problem(CallableTension(failing), duration=PERIOD, output_step=60.0, l=1e3, engine="scipy",
-                           tolerance=3e-14)
-    trajectory = run(problem)
-    assert trajectory.time[-1] >= 240.0 and np.all(np.isfinite(trajectory.state))
+
+def test_a_law_returning_nan_ends_the_run_as_non_finite(failing_run) -> None:
+    assert failing_run.status is RunStatus.NON_FINITE
+
+
+def test_a_non_finite_run_keeps_its_finite_samples(failing_run) -> None:
+    assert failing_run.time[-1] >= 240.0 and np.all(np.isfinite(failing_run.state))
 
 
 def test_non_finite_initial_state_is_rejected(make_problem) -> None:

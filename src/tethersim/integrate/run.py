@@ -129,14 +129,8 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
     tension_on = True
     pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, seg.target,
                                    ev.minimum_length)
-    demand0 = _demand(system, seg.law, t, y, pars, scaling)
-    if demand0 < 0.0:
-        if ev.on_slack == "stop":
-            status = RunStatus.SLACK
-            events.append(Event(0.0, "slack", f"the law asks for {demand0 * scaling.tension:.6g} N at the start"))
-        else:
-            tension_on = False
-            events.append(Event(0.0, "slack", "tension clipped to zero from the start"))
+    tension_on, status = _start_law(_demand(system, seg.law, t, y, pars, scaling) * scaling.tension,
+                                    ev.on_slack, 0.0, events)
     flags.append([tension_on])
     seg_ids.append([0])
 
@@ -205,11 +199,8 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
                 events.append(Event(t_si, "law_switch", f"tension law switched to {seg.law.name!r}"))
                 pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, True, None,
                                                ev.minimum_length)
-                d = _demand(system, seg.law, t, y, pars, scaling)
-                tension_on = d >= 0.0 or ev.on_slack == "stop"
-                if d < 0.0 and ev.on_slack == "stop":
-                    status = RunStatus.SLACK
-                    events.append(Event(t_si, "slack", "the new law asks for negative tension: run stopped"))
+                tension_on, status = _start_law(_demand(system, seg.law, t, y, pars, scaling) * scaling.tension,
+                                                ev.on_slack, t_si, events)
     wall = time.perf_counter() - start_wall
     if status is RunStatus.COMPLETED:
         events.append(Event(float(grid_si[-1]), "end", "reached the end time"))
@@ -217,6 +208,18 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
         progress(1.0)
     return _trajectory(problem, form, scaling, omega, orbit_state[0], segments, times, states, flags, seg_ids,
                        status, events, "+".join(sorted(engine_names)) or problem.solver.engine, wall, n_steps)
+
+
+def _start_law(demand: float, on_slack: str, t_si: float, events: list[Event]) -> tuple[bool, RunStatus]:
+    """Whether a law starting now pulls (``tension_on``), and the status: a law that asks for
+    negative tension [N] at its start stops the run or starts clipped, as ``on_slack`` says."""
+    if demand >= 0.0:
+        return True, RunStatus.COMPLETED
+    if on_slack == "stop":
+        events.append(Event(t_si, "slack", f"the law asks for {demand:.6g} N at its start: run stopped"))
+        return False, RunStatus.SLACK
+    events.append(Event(t_si, "slack", f"the law asks for {demand:.6g} N at its start: tension clipped to zero"))
+    return False, RunStatus.COMPLETED
 
 
 def _tether_state(problem: Problem) -> tuple[float, ...]:
@@ -232,6 +235,10 @@ def _append(times: list, states: list, flags: list, seg_ids: list, t: np.ndarray
             tension_on: bool, index: int) -> None:
     if len(t) == 0:
         return
+    if t[0] <= times[-1][-1]:  # an event exactly on the last sample: that sample already holds it
+        t, y = t[1:], y[1:]
+        if len(t) == 0:
+            return
     times.append(np.asarray(t, dtype=float))
     states.append(np.asarray(y, dtype=float))
     flags.append([tension_on] * len(t))
