@@ -18,14 +18,12 @@ integrates the work of the tension as a quadrature (one more variable), which is
 counted in its favour.
 
 Accuracy is matched, not tolerances. The tight reference is the script at ``rtol = 1e-13``
-(not heyoka: heyoka's error control is relative to the largest component of the state, here
-``r`` or ``l`` in metres, so its angles are less accurate than its tolerance suggests and a
-heyoka reference would share that bias). The error of a run is the largest of
+(an independent method, so that neither side is judged against itself). The error of a run is the largest of
 ``|phi - phi_ref|``, ``|alpha - alpha_ref|`` [rad] and ``|l - l_ref| / l_c`` over the 10 s
 output grid. The script runs at ``rtol`` (1e-10 by default, ``atol`` scaled per component);
-heyoka runs at the largest tolerance of the scan 1e-8, 1e-9, ..., 1e-18 whose error is at
-most the script's. (Tolerances below the double epsilon are accepted by heyoka; in its
-relative error-control mode they still mean a meaningful absolute tolerance on the angles.)
+heyoka runs at the largest tolerance of the scan 1e-8, 5e-9, 2e-9, 1e-9, ..., 1e-18 whose error is at
+most the script's. (heyoka's tolerance sets its Taylor order; tolerances that give the same
+order give the same steps.)
 Two checks of the reference are printed: the script at ``rtol = 1e-12`` and heyoka at 1e-16,
 both against it; the second also shows that both sides integrate the same problem.
 
@@ -73,7 +71,7 @@ DEMO = REPO / "examples" / "demo.toml"
 REFERENCE_RTOL = 1e-13
 CHECK_RTOL = 1e-12
 CHECK_TOLERANCE = 1e-16
-HEYOKA_TOLERANCES = tuple(10.0**-k for k in range(8, 19))
+HEYOKA_TOLERANCES = tuple(m * 10.0**-k for k in range(8, 19) for m in (5.0, 2.0, 1.0))[1:]
 COLD_START_GOAL = 1.5  # s
 SPEED_GOAL = 80.0
 

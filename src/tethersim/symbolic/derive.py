@@ -124,11 +124,50 @@ def lagrange_residuals(model: lag.Lagrangian) -> dict[str, sp.Expr]:
     return out
 
 
-def _solve(equations: list[sp.Expr], unknowns: list[sp.Symbol]) -> dict[sp.Symbol, sp.Expr]:
-    """Solve equations linear in the unknowns (the mass-matrix form M x = F)."""
-    M, F = sp.linear_eq_to_matrix(equations, unknowns)
-    solution = M.LUsolve(F)
-    return {u: _tidy(x) for u, x in zip(unknowns, solution)}
+def _solve_one(equation: sp.Expr, unknown: sp.Symbol) -> sp.Expr:
+    """Solve an equation linear in one unknown; it must contain no other acceleration."""
+    equation = sp.expand(equation)
+    coefficient = equation.coeff(unknown)
+    rest = sp.expand(equation - coefficient * unknown)
+    others = _ACCELERATION_SYMBOLS() - {unknown}
+    if rest.has(unknown) or coefficient.has(*others) or rest.has(*others):
+        raise AssertionError(f"the equation for {unknown} is not decoupled")
+    return -rest / sp.factor(coefficient)
+
+
+@cache
+def _ACCELERATION_SYMBOLS() -> frozenset[sp.Symbol]:
+    s = state_symbols()
+    return frozenset([s[a] for a in ACCELERATIONS] + [sp.Symbol("psi2_ddot", real=True), sp.Symbol("psi3_ddot", real=True)])
+
+
+def _solve(res: dict[str, sp.Expr], orbit_equation: sp.Expr | None) -> dict[str, sp.Expr]:
+    """Accelerations from the Lagrange residuals, solved in absolute angles.
+
+    In ``psi2 = theta + phi`` (the tether's absolute angle) and ``psi3 = theta + phi +
+    alpha`` (the body's) the mass matrix is diagonal, ``diag(m r^2, I_C, Iz)``: the
+    residual combinations ``res_phi - res_alpha`` and ``res_alpha`` are the Lagrange
+    equations of ``psi2`` and ``psi3`` (chain rule), each with one acceleration, and
+    ``orbit_equation`` (``res_theta - res_phi``, or assumption (16)) has ``theta_ddot``
+    alone. Then ``phi_ddot = psi2_ddot - theta_ddot``, ``alpha_ddot = psi3_ddot - psi2_ddot``.
+    Without ``orbit_equation`` (a circular orbit) ``theta_ddot = 0``. ``r`` and ``l`` are
+    already decoupled (``T`` has no cross terms with them).
+    """
+    s = state_symbols()
+    psi2, psi3 = sp.Symbol("psi2_ddot", real=True), sp.Symbol("psi3_ddot", real=True)
+    theta_ddot = s["theta_ddot"] if orbit_equation is not None else sp.S.Zero
+    absolute = {s["phi_ddot"]: psi2 - theta_ddot, s["alpha_ddot"]: psi3 - psi2}
+    out = {}
+    if "r" in res:
+        out["r_ddot"] = _solve_one(res["r"], s["r_ddot"])
+    out["l_ddot"] = _solve_one(res["l"], s["l_ddot"])
+    psi2_ddot = _solve_one((res["phi"] - res["alpha"]).subs(absolute), psi2)
+    psi3_ddot = _solve_one(res["alpha"].subs(absolute), psi3)
+    if orbit_equation is not None:
+        out["theta_ddot"] = theta_ddot = _solve_one(orbit_equation, s["theta_ddot"])
+    out["phi_ddot"] = psi2_ddot - theta_ddot
+    out["alpha_ddot"] = psi3_ddot - psi2_ddot
+    return out
 
 
 def _tidy(expr: sp.Expr) -> sp.Expr:
@@ -151,14 +190,17 @@ def elliptic_accelerations(formulation: str) -> dict[str, sp.Expr]:
     """
     if formulation not in ("corrected", "coupled"):
         raise ValueError(f"no derivation for formulation {formulation!r}")
-    s = state_symbols()
     res = lagrange_residuals(lag.physical_lagrangian())
-    if formulation == "corrected":
-        m = lag.m1_0 + lag.m2
-        res["theta"] = sp.expand(m * s["r"] ** 2 * s["theta_ddot"] + 2 * m * s["r"] * s["r_dot"] * s["theta_dot"])
-    unknowns = [s[a] for a in ACCELERATIONS]
-    sol = _solve([res[n] for n in lag.COORDINATES], unknowns)
-    return {a: sol[s[a]] for a in ACCELERATIONS}
+    orbit = _assumption_16() if formulation == "corrected" else res["theta"] - res["phi"]
+    sol = _solve(res, orbit)
+    return {a: sol[a] for a in ACCELERATIONS}
+
+
+def _assumption_16() -> sp.Expr:
+    """The orbit equation under assumption (16): ``d/dt (m r^2 theta_dot) = 0``."""
+    s = state_symbols()
+    m = lag.m1_0 + lag.m2
+    return m * s["r"] ** 2 * s["theta_ddot"] + 2 * m * s["r"] * s["r_dot"] * s["theta_dot"]
 
 
 OMEGA = sp.Symbol("omega", positive=True)
@@ -175,33 +217,22 @@ def circular_substitution() -> dict[sp.Symbol, sp.Expr]:
             lag.mu: OMEGA**2 * s["r"] ** 3}
 
 
-def circular_residuals(formulation: str) -> dict[str, sp.Expr]:
-    """Residuals of the ``l``, ``phi``, ``alpha`` Lagrange equations on a circular orbit.
+@cache
+def circular_accelerations(formulation: str) -> dict[str, sp.Expr]:
+    """Accelerations ``(l_ddot, phi_ddot, alpha_ddot)`` on a circular orbit of radius ``r``.
 
-    For ``paper`` these are the paper's equations (its doubled length term included), taken
-    from :func:`paper_equations_from_lagrangian`, which the symbolic tests prove equal to the
-    typed printed model.
+    ``corrected`` and ``coupled``: the ``l``, ``phi`` and ``alpha`` Lagrange equations under
+    :func:`circular_substitution`. ``paper``: the paper's equations under the same
+    substitution, from :func:`paper_equations_from_lagrangian`, which the symbolic tests
+    prove equal to the typed printed model.
     """
-    s = state_symbols()
     sub = circular_substitution()
     if formulation == "paper":
         acc = paper_equations_from_lagrangian()
-        return {
-            name: sp.expand((s[f"{name}_ddot"] - acc[f"{name}_ddot"]).subs(sub))
-            for name in ("l", "phi", "alpha")
-        }
+        return {a: acc[a].subs(sub) for a in CIRCULAR_ACCELERATIONS}
     res = lagrange_residuals(lag.physical_lagrangian())
-    return {name: sp.expand(res[name].subs(sub)) for name in ("l", "phi", "alpha")}
-
-
-@cache
-def circular_accelerations(formulation: str) -> dict[str, sp.Expr]:
-    """Accelerations ``(l_ddot, phi_ddot, alpha_ddot)`` on a circular orbit of radius ``r``."""
-    s = state_symbols()
-    res = circular_residuals(formulation)
-    unknowns = [s[a] for a in CIRCULAR_ACCELERATIONS]
-    sol = _solve([res[n] for n in ("l", "phi", "alpha")], unknowns)
-    return {a: sol[s[a]] for a in CIRCULAR_ACCELERATIONS}
+    sol = _solve({name: sp.expand(res[name].subs(sub)) for name in ("l", "phi", "alpha")}, None)
+    return {a: sol[a] for a in CIRCULAR_ACCELERATIONS}
 
 
 def dimensionless_substitution() -> tuple[dict[sp.Symbol, sp.Expr], dict[str, sp.Expr]]:
@@ -302,14 +333,9 @@ def paper_equations_from_lagrangian() -> dict[str, sp.Expr]:
     The printed r equation also lacks the ``2 Iy - Ix - Iz`` term, which
     :func:`tethersim.symbolic.lagrangian.paper_lagrangian` already omits.
     """
-    s = state_symbols()
-    res = lagrange_residuals(lag.paper_lagrangian())
-    m = lag.m1_0 + lag.m2
-    res["theta"] = sp.expand(m * s["r"] ** 2 * s["theta_ddot"] + 2 * m * s["r"] * s["r_dot"] * s["theta_dot"])
-    unknowns = [s[a] for a in ACCELERATIONS]
-    sol = _solve([res[n] for n in lag.COORDINATES], unknowns)
-    out = {a: sol[s[a]] for a in ACCELERATIONS}
-    out["l_ddot"] = _tidy(out["l_ddot"] + paper_length_excess())
+    sol = _solve(lagrange_residuals(lag.paper_lagrangian()), _assumption_16())
+    out = {a: sol[a] for a in ACCELERATIONS}
+    out["l_ddot"] = out["l_ddot"] + paper_length_excess()
     return out
 
 
