@@ -8,7 +8,7 @@ convenience (`CENTRAL_BODIES`), each entry naming its source.
 from __future__ import annotations
 
 import math
-from dataclasses import astuple, dataclass, fields
+from dataclasses import dataclass, fields
 
 __all__ = ["CENTRAL_BODIES", "CentralBody", "Parameters", "ParameterError"]
 
@@ -121,7 +121,7 @@ class Parameters:
 
     def as_tuple(self) -> tuple[float, ...]:
         """Values in the order ``(m1_0, m2, rho, Ix, Iy, Iz, Delta, mu)`` used by the generated code."""
-        return astuple(self)
+        return (self.m1_0, self.m2, self.rho, self.Ix, self.Iy, self.Iz, self.Delta, self.mu)
 
     names = ("m1_0", "m2", "rho", "Ix", "Iy", "Iz", "Delta", "mu")
     units = ("kg", "kg", "kg/m", "kg m^2", "kg m^2", "kg m^2", "m", "m^3/s^2")
