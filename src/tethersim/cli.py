@@ -3,9 +3,9 @@
 Exit codes
 ----------
 0
-    Success (``run``: the run ended as the scenario intended, at the end time or target).
+    Success (``run``: the run ended as the scenario intended: end time, target or minimum length).
 1
-    ``run`` only: the run ended early in a failure status (slack tether, non-finite state,
+    ``run`` only: the run ended early in a failure status (slack tether, spent spacecraft mass, non-finite state,
     step limit, integrator failure). The result is still written: failure is data.
 2
     Bad input: an invalid scenario (every error is printed, one a line), a missing file, an
