@@ -129,14 +129,14 @@ def _solve_one(equation: sp.Expr, unknown: sp.Symbol) -> sp.Expr:
     equation = sp.expand(equation)
     coefficient = equation.coeff(unknown)
     rest = sp.expand(equation - coefficient * unknown)
-    others = _ACCELERATION_SYMBOLS() - {unknown}
+    others = _acceleration_symbols() - {unknown}
     if rest.has(unknown) or coefficient.has(*others) or rest.has(*others):
         raise AssertionError(f"the equation for {unknown} is not decoupled")
     return -rest / sp.factor(coefficient)
 
 
 @cache
-def _ACCELERATION_SYMBOLS() -> frozenset[sp.Symbol]:
+def _acceleration_symbols() -> frozenset[sp.Symbol]:
     s = state_symbols()
     return frozenset([s[a] for a in ACCELERATIONS] + [sp.Symbol("psi2_ddot", real=True), sp.Symbol("psi3_ddot", real=True)])
 
