@@ -131,8 +131,8 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
                                    ev.minimum_length)
     tension_on, status = _start_law(_demand(system, seg.law, t, y, pars, scaling) * scaling.tension,
                                     ev.on_slack, 0.0, events)
-    flags.append([tension_on])
-    seg_ids.append([0])
+    flags.append(np.array([tension_on]))
+    seg_ids.append(np.array([0]))
 
     chunks = _chunks(grid, 50 if progress is not None else 1)
     chunk_index = 0
@@ -241,8 +241,8 @@ def _append(times: list, states: list, flags: list, seg_ids: list, t: np.ndarray
             return
     times.append(np.asarray(t, dtype=float))
     states.append(np.asarray(y, dtype=float))
-    flags.append([tension_on] * len(t))
-    seg_ids.append([index] * len(t))
+    flags.append(np.full(len(t), tension_on))
+    seg_ids.append(np.full(len(t), index))
 
 
 def _demand(system: SegmentSystem, law: TensionLaw, t: float, y: np.ndarray, pars: list[float], scaling: Scaling) -> float:
@@ -269,8 +269,8 @@ def _trajectory(problem: Problem, form: str, scaling: Scaling, omega: float, rad
                 engine: str, wall: float, n_steps: int) -> Trajectory:
     t_int = np.concatenate(times)
     y_int = np.concatenate(states)
-    on = np.concatenate([np.asarray(f, dtype=bool) for f in flags])
-    seg = np.concatenate([np.asarray(s, dtype=int) for s in seg_ids])
+    on = np.concatenate(flags)
+    seg = np.concatenate(seg_ids)
     omega_ref = problem.reference_rate()
     tension = np.zeros(t_int.size)
     for segment in segments:
