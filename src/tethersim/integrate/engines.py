@@ -251,7 +251,8 @@ class ScipyEngine:
         """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at an active event.
 
         Each call starts afresh from ``(t0, y0)`` (``resume`` changes nothing here); only the
-        events that can act in the current state are armed, so none triggers again at ``t0``.
+        events named in ``active`` (those that can act in the current state) are armed, so
+        none triggers again at ``t0``.
         """
         from scipy.integrate import solve_ivp
 
@@ -264,21 +265,17 @@ class ScipyEngine:
                 return system.demand(math, t, y, pars)
 
         events, names = [], []
-        if not system.law_type.can_change_sign:
-            active = active - {"slack", "retension"}
-        if not has_target:
-            active = active - {"target_length"}
-        active = active | set(DOMAIN_LIMITS)
         if "slack" in active:
             events.append(_event(demand, -1.0)), names.append("slack")
         if "retension" in active:
             events.append(_event(demand, +1.0)), names.append("retension")
-        if has_target and "target_length" in active:
+        if "target_length" in active:
             k = system.n_model_pars + 2
             index = system.length_index()
             events.append(_event(lambda t, y: y[index] - pars[k], 0.0)), names.append("target_length")
         for i, name in enumerate(DOMAIN_LIMITS):
-            events.append(_event(lambda t, y, i=i: system.domain_limits(y, pars)[i], -1.0)), names.append(name)
+            if name in active:
+                events.append(_event(lambda t, y, i=i: system.domain_limits(y, pars)[i], -1.0)), names.append(name)
         rtol = max(self.tolerance, RTOL_FLOOR)
         atol = rtol * self.scales
         t_end = float(grid[-1])

@@ -50,9 +50,8 @@ def _orbit_state(problem: Problem) -> tuple[float, float, float, float]:
     return (o.radius, 0.0, 0.0, o.rate(problem.params.mu))  # type: ignore[union-attr]
 
 
-def _engine(problem: Problem, form: str, law: TensionLaw) -> HeyokaEngine | ScipyEngine:
+def _engine(problem: Problem, law: TensionLaw, scales: np.ndarray, time_scale: float) -> HeyokaEngine | ScipyEngine:
     settings = problem.solver
-    scales, time_scale = _variable_scales(problem, form)
     if settings.engine == "heyoka" and law.compiled:
         return HeyokaEngine(settings.tolerance, scales, time_scale, settings.max_steps)
     return ScipyEngine(settings.tolerance, scales, settings.max_steps)
@@ -134,6 +133,7 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
     flags.append(np.array([tension_on]))
     seg_ids.append(np.array([0]))
 
+    scales, time_scale = _variable_scales(problem, form)
     chunks = _chunks(grid, 50 if progress is not None else 1)
     chunk_index = 0
     resume = False
@@ -143,14 +143,15 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
         if remaining.size == 0:
             chunk_index += 1
             continue
-        engine = _engine(problem, form, seg.law)
+        engine = _engine(problem, seg.law, scales, time_scale)
         engine_names.add(engine.name)
         pars = system.parameter_vector(problem.params, omega, omega_ref, scaling, seg.law, tension_on, seg.target,
                                        ev.minimum_length)
-        active = {"retension"} if not tension_on else {"slack"}
-        if seg.law.kind == "length":
-            active = {"slack"}
-        active |= set(DOMAIN_LIMITS)
+        # The events that can act now: the one zero of the law's demand that matters (none
+        # for a law whose tension cannot change sign), the target, the length limits.
+        active = set(DOMAIN_LIMITS)
+        if seg.law.can_change_sign:
+            active.add("slack" if tension_on or seg.law.kind == "length" else "retension")
         if seg.target is not None:
             active.add("target_length")
         kwargs = _callable_closures(system, seg.law, pars, tension_on) if isinstance(seg.law, CallableTension) else {}
