@@ -271,6 +271,40 @@ def test_moment_of_inertia_of_eq6_equals_reduced_mass_form_of_eq7() -> None:
 
 
 @pytest.mark.parametrize("seed", range(N_POINTS))
+def test_reduced_mass_is_moment_of_inertia_of_eq6_over_length_squared(seed: int) -> None:
+    """``m_star`` as the tension laws see it (a quadratic in l) is ``I_C / l**2`` of eq. 6."""
+    point = random_point(150 + seed)
+    _, _, I_C, _ = independent_lagrangian("coupled")
+    expected = evaluate_symbolic(I_C / l**2, point)
+    actual = gen.reduced_mass(*_state(point, ("l", "m1_0", "m2", "rho")))
+    assert_close(actual, expected, "m_star")
+
+
+@pytest.mark.parametrize("seed", range(N_POINTS))
+def test_dimensionless_reduced_mass_is_reduced_mass_over_total_mass(seed: int) -> None:
+    point = random_point(160 + seed)
+    p = {k: mpmath.mpf(v) for k, v in point.items()}
+    m, L = p["m1_0"] + p["m2"], p["r"]
+    actual = gen.dimensionless_reduced_mass(p["l"] / L, p["m2"] / m, p["rho"] * L / m)
+    expected = gen.reduced_mass(p["l"], p["m1_0"], p["m2"], p["rho"]) / m
+    assert_close(actual, expected, "m_star / m")
+
+
+@pytest.mark.parametrize("name", ["corrected_elliptic_accelerations", "coupled_elliptic_accelerations",
+                                  "corrected_elliptic_torque_accelerations",
+                                  "corrected_elliptic_tension_for_length_acceleration"])
+def test_elliptic_right_hand_side_divides_by_r_once(name: str) -> None:
+    """The integrator's elliptic right-hand side takes ``1/r`` once and its powers by products
+    (a division of a Taylor series costs several products); the values are checked above."""
+    import inspect
+    import re
+
+    source = inspect.getsource(getattr(gen, name))
+    divisions = len(re.findall(r"/\(?r\b", source)) + len(re.findall(r"\br\*\*\(?-", source))
+    assert divisions == source.count("r_inv = 1/r") <= 1
+
+
+@pytest.mark.parametrize("seed", range(N_POINTS))
 @pytest.mark.parametrize("formulation", ["corrected", "coupled", "paper"])
 def test_circular_form_is_the_elliptic_corrected_form_on_a_circular_orbit(formulation: str, seed: int) -> None:
     """On a circular orbit theta_ddot = 0 is imposed: corrected and coupled coincide there."""

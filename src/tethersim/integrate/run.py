@@ -450,8 +450,8 @@ class _Driver:
         # Runs of samples under one configuration, and groups of consecutive runs of one phase
         # system (they differ only in their modes): the outputs of a group are evaluated at
         # once on numpy columns, with a parameter that differs between its runs given per sample.
-        counts = np.array([count for _, count in config_runs])
-        starts = np.concatenate(([0], np.cumsum(counts[:-1])))
+        counts = [count for _, count in config_runs]
+        starts = [0, *itertools.accumulate(counts[:-1])]
         configs = [self.configurations[index] for index, _ in config_runs]
         k = 0
         while k < len(configs):
@@ -460,7 +460,7 @@ class _Driver:
             if not isinstance(configs[k].phase.law, CallableTension):
                 while last < len(configs) and configs[last].system is system:
                     last += 1
-            rows = slice(int(starts[k]), int(starts[k] + counts[k:last].sum()))
+            rows = slice(starts[k], starts[k] + sum(counts[k:last]))
             size = rows.stop - rows.start
             pars = _per_sample([c.pars for c in configs[k:last]], counts[k:last])
             columns = list(y_int[rows].T)
@@ -522,13 +522,14 @@ def _chunks(grid: np.ndarray, n: int) -> list[np.ndarray]:
     return [c for c in np.array_split(grid, min(n, grid.size)) if c.size]
 
 
-def _per_sample(pars: list[list[float]], counts: np.ndarray) -> list:
+def _per_sample(pars: list[list[float]], counts: list[int]) -> list:
     """The parameters of consecutive runs of samples (``counts[i]`` samples with ``pars[i]``):
     a float where all runs agree, else an array with the value of each sample."""
     first = pars[0]
     if len(pars) == 1:
         return first
-    varies = sorted({i for other in pars[1:] for i, (a, b) in enumerate(zip(first, other)) if not a == b})
+    varies = sorted({i for other in pars[1:] if other != first
+                     for i, (a, b) in enumerate(zip(first, other)) if not a == b})
     out = list(first)
     for i in varies:
         out[i] = np.repeat(np.array([p[i] for p in pars], dtype=float), counts)

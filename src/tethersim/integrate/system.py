@@ -25,6 +25,7 @@ them at located events, and one compiled integrator serves every value.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -68,12 +69,15 @@ class Scaling:
     tension: float = 1.0
     work: float = 1.0
 
+    @functools.cached_property
+    def _factors(self) -> dict[str, float]:
+        T, L, F, E = self.time, self.length, self.tension, self.work
+        return {"1": 1.0, "rad": 1.0, "m": L, "s": T, "N": F, "m/s": L / T, "N m": E, "N m/rad": E,
+                "N m s/rad": E * T, "N m s": E * T, "N s2 m-2": F * T * T / (L * L)}
+
     def factor(self, unit: str) -> float:
         """SI value of one integration unit of ``unit``."""
-        T, L, F, E = self.time, self.length, self.tension, self.work
-        table = {"1": 1.0, "rad": 1.0, "m": L, "s": T, "N": F, "m/s": L / T, "N m": E, "N m/rad": E,
-                 "N m s/rad": E * T, "N m s": E * T, "N s2 m-2": F * T * T / (L * L)}
-        return table[unit]
+        return self._factors[unit]
 
     def law_values(self, law: TensionLaw) -> tuple[float, ...]:
         """The law's values in integration units (lengths, rates and forces scaled)."""
@@ -204,10 +208,10 @@ class PhaseSystem:
         o = self.offset
         l, l_dot = state[o], state[o + 1]
         if self.form == "dimensionless":
-            _, _, F, _ = gen.dimensionless_mass_functions(l, pars[0], pars[1])
+            m_star = gen.dimensionless_reduced_mass(l, pars[0], pars[1])
         else:
-            _, _, F, _ = gen.mass_functions(l, *pars[:3])
-        return LawContext(t=t, l=l, l_dot=l_dot, m_star=F / l**2, omega=pars[self._fixed["omega_ref"]],
+            m_star = gen.reduced_mass(l, *pars[:3])
+        return LawContext(t=t, l=l, l_dot=l_dot, m_star=m_star, omega=pars[self._fixed["omega_ref"]],
                           phi=state[o + 2], phi_dot=state[o + 3], phase_time=t - pars[self._fixed["phase_start"]])
 
     def _flux(self, state: Sequence[Any], pars: Sequence[Any]) -> Any:
@@ -221,7 +225,10 @@ class PhaseSystem:
         value = self.law_type.expression(ns, self._context(t, state, pars), list(pars[self._law_start:]))
         if self.law_type.kind == "length":
             return self.equations.tension_for_length_acceleration(list(state), model_pars, value, ns), value
-        return value - pars[self._fixed["exit_reference"]] * self._flux(state, pars), None
+        exit_weight = pars[self._fixed["exit_reference"]]
+        if isinstance(exit_weight, float) and exit_weight == 0.0:
+            return value, None  # evaluated on numbers: a Lagrangian law has no flux term to subtract
+        return value - exit_weight * self._flux(state, pars), None
 
     def limits(self, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
         """The deployer's floor and ceiling as Lagrangian tensions (integration units)."""
@@ -417,7 +424,7 @@ class PhaseSystem:
         else:
             angular, used = np.zeros(n), np.zeros(n)
         if self.form == "elliptic":
-            return t_si, ys[:, :10].copy(), work, angular, used
+            return t_si, ys[:, :10], work, angular, used  # a view: the SI state as integrated
         T, L = scaling.time, scaling.length
         full = np.empty((n, 10))
         full[:, 0] = orbit_radius

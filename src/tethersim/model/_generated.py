@@ -43,6 +43,18 @@ def dimensionless_mass_functions(lam, m2_bar, rho_bar):
     return (m_l_bar, dm_l_bar, F, dF,)
 
 
+def reduced_mass(l, m1_0, m2, rho):
+    """Return ``m_star = I_C / l**2`` [kg] for length ``l`` [m] (a quadratic in ``l``, no division by it)."""
+    m_star = (-l**2*rho**2/4 + l*rho*(m1_0 - 2*m2)/3 + m1_0*m2)/(m1_0 + m2)
+    return m_star
+
+
+def dimensionless_reduced_mass(lam, m2_bar, rho_bar):
+    """Return ``m_star / m = (I_C / (m L^2)) / lam**2`` for ``lam = l/L``."""
+    m_star_bar = -lam**2*rho_bar**2/4 - lam*rho_bar*(3*m2_bar - 1)/3 - m2_bar**2 + m2_bar
+    return m_star_bar
+
+
 def corrected_elliptic_accelerations(state, params, tension, ns):
     """Accelerations of ``corrected``, elliptic form.
 
@@ -55,8 +67,12 @@ def corrected_elliptic_accelerations(state, params, tension, ns):
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     P = tension
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    _x0 = mu/r**2
-    _x1 = mu/r**4
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    r_inv4 = r_inv2*r_inv2
+    _x0 = mu*r_inv2
+    _x1 = mu*r_inv4
     _x2 = 3*_x1/2
     _x3 = Iy*_x1
     _x4 = theta_dot**2
@@ -67,10 +83,10 @@ def corrected_elliptic_accelerations(state, params, tension, ns):
     _x9 = alpha + phi
     _x10 = cos(_x9)
     _x11 = _x10**2
-    _x12 = 2*r_dot*theta_dot/r
+    _x12 = 2*r*r_dot*r_inv2*theta_dot
     _x13 = dI_C*phi_dot
     _x14 = dI_C/2
-    _x15 = mu/r**3
+    _x15 = mu*r_inv3
     _x16 = Delta*P*sin(alpha)
     _x17 = 3*_x15
     _x18 = -(I_C*_x17*_x6*sin(phi) + _x13*l_dot - _x16 + dI_C*l_dot*theta_dot)/I_C
@@ -201,9 +217,11 @@ def corrected_elliptic_tension_for_length_acceleration(state, params, l_ddot, ns
     m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = params
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    _x0 = r**3
-    _x1 = dI_C*mu
-    P = (_x0*(dI_C*phi_dot**2 + 2*dI_C*phi_dot*theta_dot + dI_C*theta_dot**2 - dm_l*l_dot**2 - 2*l_ddot*m_l) + 3*_x1*cos(phi)**2 - _x1)/(2*_x0)
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    _x0 = dI_C*mu
+    P = r_inv3*(3*_x0*cos(phi)**2 - _x0 + r**3*(dI_C*phi_dot**2 + 2*dI_C*phi_dot*theta_dot + dI_C*theta_dot**2 - dm_l*l_dot**2 - 2*l_ddot*m_l))/2
     return P
 
 
@@ -258,11 +276,14 @@ def corrected_energy(state, params, ns):
     m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = params
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    _x0 = phi_dot + theta_dot
-    _x1 = I_C/2
-    _x2 = m1_0 + m2
-    _x3 = mu/r**3
-    energy = Iz*(_x0 + alpha_dot)**2/2 + _x0**2*_x1 - _x1*_x3*(3*cos(phi)**2 - 1) - _x2*mu/r + _x2*(r**2*theta_dot**2 + r_dot**2)/2 + 3*_x3*(Ix - Iy)*cos(alpha + phi)**2/2 - _x3*(Ix - 2*Iy + Iz)/2 + l_dot**2*m_l/2
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    _x0 = m1_0 + m2
+    _x1 = phi_dot + theta_dot
+    _x2 = I_C/2
+    _x3 = mu*r_inv3
+    energy = Iz*(_x1 + alpha_dot)**2/2 - _x0*mu*r_inv + _x0*(r**2*theta_dot**2 + r_dot**2)/2 + _x1**2*_x2 - _x2*_x3*(3*cos(phi)**2 - 1) + 3*_x3*(Ix - Iy)*cos(alpha + phi)**2/2 - _x3*(Ix - 2*Iy + Iz)/2 + l_dot**2*m_l/2
     return energy
 
 
@@ -303,7 +324,10 @@ def corrected_gravity_gradient_moment(state, params, ns):
     m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = params
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    gravity_gradient_moment = 3*mu*(Ix - Iy)*sin(2*(alpha + phi))/(2*r**3)
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    gravity_gradient_moment = 3*mu*r_inv3*(Ix - Iy)*sin(2*(alpha + phi))/2
     return gravity_gradient_moment
 
 
@@ -335,37 +359,40 @@ def coupled_elliptic_accelerations(state, params, tension, ns):
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     P = tension
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    r_inv4 = r_inv2*r_inv2
     _x0 = 1/(m1_0 + m2)
-    _x1 = r**(-2)
-    _x2 = _x1*mu
-    _x3 = mu/r**4
-    _x4 = 3*_x3/2
-    _x5 = Iy*_x3
-    _x6 = theta_dot**2
-    _x7 = _x6*r
-    _x8 = cos(phi)
-    _x9 = _x8**2
-    _x10 = 9*_x3/2
-    _x11 = alpha + phi
-    _x12 = cos(_x11)
-    _x13 = _x12**2
-    _x14 = 2*r*r_dot*theta_dot
-    _x15 = mu/r**3
-    _x16 = 3*_x15
-    _x17 = I_C*_x16*_x8*sin(phi)
-    _x18 = _x12*_x16*sin(_x11)
-    _x19 = Ix*_x18
-    _x20 = Iy*_x18
-    _x21 = _x0*_x1*(_x14*m1_0 + _x14*m2 - _x17 + _x19 - _x20)
-    _x22 = dI_C*phi_dot
-    _x23 = dI_C/2
-    _x24 = Delta*P*sin(alpha)
-    _x25 = -(_x17 + _x22*l_dot - _x24 + dI_C*l_dot*theta_dot)/I_C
-    r_ddot = -_x0*(I_C*_x10*_x9 - I_C*_x4 - Ix*_x10*_x13 + Ix*_x4 + Iz*_x4 + 9*_x13*_x5/2 + _x2*m1_0 + _x2*m2 - 3*_x5 - _x7*m1_0 - _x7*m2)
-    theta_ddot = -_x21
-    l_ddot = (-P - _x15*_x23 + 3*_x15*_x9*dI_C/2 + _x22*theta_dot + _x23*_x6 + _x23*phi_dot**2 - dm_l*l_dot**2/2)/m_l
-    phi_ddot = _x21 + _x25
-    alpha_ddot = -_x25 - (-_x19 + _x20 + _x24)/Iz
+    _x1 = mu*r_inv2
+    _x2 = mu*r_inv4
+    _x3 = 3*_x2/2
+    _x4 = Iy*_x2
+    _x5 = theta_dot**2
+    _x6 = _x5*r
+    _x7 = cos(phi)
+    _x8 = _x7**2
+    _x9 = 9*_x2/2
+    _x10 = alpha + phi
+    _x11 = cos(_x10)
+    _x12 = _x11**2
+    _x13 = 2*r*r_dot*theta_dot
+    _x14 = mu*r_inv3
+    _x15 = 3*_x14
+    _x16 = I_C*_x15*_x7*sin(phi)
+    _x17 = _x11*_x15*sin(_x10)
+    _x18 = Ix*_x17
+    _x19 = Iy*_x17
+    _x20 = _x0*r_inv2*(_x13*m1_0 + _x13*m2 - _x16 + _x18 - _x19)
+    _x21 = dI_C*phi_dot
+    _x22 = dI_C/2
+    _x23 = Delta*P*sin(alpha)
+    _x24 = -(_x16 + _x21*l_dot - _x23 + dI_C*l_dot*theta_dot)/I_C
+    r_ddot = -_x0*(-I_C*_x3 + I_C*_x8*_x9 - Ix*_x12*_x9 + Ix*_x3 + Iz*_x3 + _x1*m1_0 + _x1*m2 + 9*_x12*_x4/2 - 3*_x4 - _x6*m1_0 - _x6*m2)
+    theta_ddot = -_x20
+    l_ddot = (-P - _x14*_x22 + 3*_x14*_x8*dI_C/2 + _x21*theta_dot + _x22*_x5 + _x22*phi_dot**2 - dm_l*l_dot**2/2)/m_l
+    phi_ddot = _x20 + _x24
+    alpha_ddot = -_x24 - (-_x18 + _x19 + _x23)/Iz
     return (r_ddot, theta_ddot, l_ddot, phi_ddot, alpha_ddot,)
 
 
@@ -502,21 +529,24 @@ def paper_elliptic_tension_for_length_acceleration(state, params, l_ddot, ns):
     m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = params
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    _x0 = r**3
-    _x1 = 2*m2
-    _x2 = m1_0*mu
-    _x3 = _x2*l
-    _x4 = rho**2
-    _x5 = _x4*l**3
-    _x6 = _x5*mu
-    _x7 = l**2
-    _x8 = _x7*rho
-    _x9 = _x2*_x8
-    _x10 = _x8*mu
-    _x11 = _x0*m2
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    _x0 = 2*m2
+    _x1 = m1_0*mu
+    _x2 = _x1*l
+    _x3 = rho**2
+    _x4 = _x3*l**3
+    _x5 = _x4*mu
+    _x6 = l**2
+    _x7 = _x6*rho
+    _x8 = _x1*_x7
+    _x9 = _x7*mu
+    _x10 = r**3
+    _x11 = _x10*m2
     _x12 = _x11*l_ddot
     _x13 = l*rho
-    _x14 = _x0*m1_0
+    _x14 = _x10*m1_0
     _x15 = l_dot**2
     _x16 = _x15*rho/2
     _x17 = cos(phi)**2
@@ -524,17 +554,17 @@ def paper_elliptic_tension_for_length_acceleration(state, params, l_ddot, ns):
     _x19 = l*m1_0
     _x20 = phi_dot*theta_dot
     _x21 = 4*_x11*_x20
-    _x22 = _x0*_x4
+    _x22 = _x10*_x3
     _x23 = phi_dot**2
     _x24 = 2*_x11
     _x25 = _x19*_x24
     _x26 = theta_dot**2
     _x27 = 3*_x17
-    _x28 = _x14*_x8
+    _x28 = _x14*_x7
     _x29 = 2*_x20
-    _x30 = _x24*_x8
-    _x31 = _x0*_x5
-    P = (_x1*_x10 - _x1*_x3 - _x10*_x18 + _x11*_x16 + _x12*_x13 - _x12*m1_0 - _x13*_x14*l_ddot - _x14*_x16 + _x15*_x22*l + _x18*_x3 + _x19*_x21 - _x21*_x8 + _x22*_x7*l_ddot + _x23*_x25 + _x23*_x28 - _x23*_x30 - _x23*_x31 + _x25*_x26 + _x26*_x28 - _x26*_x30 - _x26*_x31 - _x27*_x6 + _x27*_x9 + _x28*_x29 - _x29*_x31 + _x6 - _x9)/(_x0*(m1_0 + m2))
+    _x30 = _x24*_x7
+    _x31 = _x10*_x4
+    P = r_inv3*(-_x0*_x2 + _x0*_x9 + _x11*_x16 + _x12*_x13 - _x12*m1_0 - _x13*_x14*l_ddot - _x14*_x16 + _x15*_x22*l + _x18*_x2 - _x18*_x9 + _x19*_x21 - _x21*_x7 + _x22*_x6*l_ddot + _x23*_x25 + _x23*_x28 - _x23*_x30 - _x23*_x31 + _x25*_x26 + _x26*_x28 - _x26*_x30 - _x26*_x31 - _x27*_x5 + _x27*_x8 + _x28*_x29 - _x29*_x31 + _x5 - _x8)/(m1_0 + m2)
     return P
 
 
@@ -579,11 +609,14 @@ def paper_energy(state, params, ns):
     m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = params
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    _x0 = phi_dot + theta_dot
-    _x1 = I_C/2
-    _x2 = m1_0 + m2
-    _x3 = mu/r**3
-    energy = Iz*(_x0 + alpha_dot)**2/2 + _x0**2*_x1 - _x1*_x3*(3*cos(phi)**2 - 1) - _x2*mu/r + _x2*(r**2*theta_dot**2 + r_dot**2)/2 + 3*_x3*(Ix - Iy)*cos(alpha)**2/2 + l_dot**2*m_l/2
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    _x0 = m1_0 + m2
+    _x1 = phi_dot + theta_dot
+    _x2 = I_C/2
+    _x3 = mu*r_inv3
+    energy = Iz*(_x1 + alpha_dot)**2/2 - _x0*mu*r_inv + _x0*(r**2*theta_dot**2 + r_dot**2)/2 + _x1**2*_x2 - _x2*_x3*(3*cos(phi)**2 - 1) + 3*_x3*(Ix - Iy)*cos(alpha)**2/2 + l_dot**2*m_l/2
     return energy
 
 
@@ -624,7 +657,10 @@ def paper_gravity_gradient_moment(state, params, ns):
     m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = params
     m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)
     sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt
-    gravity_gradient_moment = 3*mu*(Ix - Iy)*sin(2*alpha)/(2*r**3)
+    r_inv = 1/r
+    r_inv2 = r_inv*r_inv
+    r_inv3 = r_inv*r_inv2
+    gravity_gradient_moment = 3*mu*r_inv3*(Ix - Iy)*sin(2*alpha)/2
     return gravity_gradient_moment
 
 

@@ -64,11 +64,52 @@ def _function(name: str, signature: str, doc: str, unpack: list[str], exprs: lis
     _SEEN[key] = name
     lines = [f"def {name}({signature}):", textwrap.indent(f'"""{doc}"""', "    ")]
     functions = ["sin, cos, sqrt = ns.sin, ns.cos, ns.sqrt"] if namespace else []
-    body = unpack + functions + _body(exprs, outputs)
+    inverse: list[str] = []
+    if UNPACK_STATE in unpack:
+        exprs, inverse = _with_inverse_radius(exprs)
+    body = unpack + functions + inverse + _body(exprs, outputs)
     ret = outputs[0] if single else "(" + ", ".join(outputs) + ",)"
     body.append(f"return {ret}")
     lines += ["    " + line for line in body]
     return "\n".join(lines) + "\n"
+
+
+def _with_inverse_radius(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[str]]:
+    """``exprs`` with every ``r**-k`` written as ``r_inv_k``, and the lines that define them.
+
+    ``r_inv = 1/r`` is the one division; higher powers are products of lower ones (squares
+    where they can be). In a Taylor integrator a division or a general power of a series costs
+    several times a product (its recurrence is sequential in the order), so the elliptic
+    equations' ``mu/r**2``, ``mu/r**3`` and ``mu/r**4`` cost one division and three
+    products instead of three powers and two divisions. The expressions are unchanged.
+    """
+    r = d.state_symbols()["r"]
+    powers: set[int] = set()
+    for expr in exprs:
+        for power in expr.atoms(sp.Pow):
+            if power.base == r and power.exp.is_Integer and power.exp < 0:
+                powers.add(int(-power.exp))
+    if not powers:
+        return exprs, []
+    names = {1: "r_inv"}
+    needed = set(powers)
+    for k in sorted(powers, reverse=True):  # the factors each power is built from
+        while k > 1:
+            needed |= {k // 2, k - k // 2}
+            k = k - k // 2
+    lines = ["r_inv = 1/r"]
+    for k in sorted(needed - {1}):
+        names[k] = f"r_inv{k}"
+        a, b = k // 2, k - k // 2
+        lines.append(f"{names[k]} = {names[a]}*{names[b]}")
+    symbols = {k: sp.Symbol(names[k], positive=True) for k in names}
+    replaced = [e.replace(lambda x: x.is_Pow and x.base == r and x.exp.is_Integer and x.exp < 0,
+                          lambda x: symbols[int(-x.exp)]) for e in exprs]
+    for e in replaced:
+        left = [x for x in e.atoms(sp.Pow) if x.base == r and x.exp.is_negative]
+        if left:
+            raise AssertionError(f"negative powers of r left after the substitution: {left}")
+    return replaced, lines
 
 
 UNPACK_STATE = "r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot = state"
@@ -119,6 +160,14 @@ def module_text() -> str:
         "Return ``(m_l/m, d(m_l/m)/d lam, I_C/(m L^2), d(I_C/(m L^2))/d lam)`` for ``lam = l/L``.",
         [], [ddefs[s[n]] for n in d.DIMENSIONLESS_MASS_FUNCTIONS], list(d.DIMENSIONLESS_MASS_FUNCTIONS),
         namespace=False))
+    parts.append(_function(
+        "reduced_mass", "l, m1_0, m2, rho",
+        "Return ``m_star = I_C / l**2`` [kg] for length ``l`` [m] (a quadratic in ``l``, no division by it).",
+        [], [d.reduced_mass_definition()], ["m_star"], single=True, namespace=False))
+    parts.append(_function(
+        "dimensionless_reduced_mass", "lam, m2_bar, rho_bar",
+        "Return ``m_star / m = (I_C / (m L^2)) / lam**2`` for ``lam = l/L``.",
+        [], [d.dimensionless_reduced_mass_definition()], ["m_star_bar"], single=True, namespace=False))
 
     forms = _forms()
     for formulation in ("corrected", "coupled", "paper"):

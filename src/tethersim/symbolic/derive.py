@@ -107,6 +107,19 @@ def mass_definitions() -> dict[sp.Symbol, sp.Expr]:
     }
 
 
+def reduced_mass_definition() -> sp.Expr:
+    """``m_star = I_C / l**2`` [kg] in terms of ``l`` and the parameters (a quadratic in ``l``).
+
+    The tension laws scale with it; written out, it costs the integrator no division.
+    """
+    s = state_symbols()
+    l = s["l"]
+    value = sp.expand(sp.cancel(mass_definitions()[s["I_C"]] / l**2))
+    if value.free_symbols & {l} and sp.Poly(value, l).degree() != 2:
+        raise AssertionError(f"m_star is not a quadratic in l: {value}")
+    return sp.collect(value, l)
+
+
 def explicit(expr: sp.Expr) -> sp.Expr:
     """Replace the mass symbols by their definitions (for comparisons with other derivations)."""
     return expr.subs(mass_definitions())
@@ -314,6 +327,14 @@ def dimensionless_mass_definitions() -> dict[sp.Symbol, sp.Expr]:
             raise AssertionError(f"{name} still depends on {sorted(map(str, extra))}")
         out[s[name]] = value
     return out
+
+
+def dimensionless_reduced_mass_definition() -> sp.Expr:
+    """``m_star / m = F / lam**2`` in terms of ``lam`` and the dimensionless groups."""
+    s = state_symbols()
+    lam = s["lam"]
+    value = sp.expand(sp.cancel(dimensionless_mass_definitions()[s["F"]] / lam**2))
+    return sp.collect(value, lam)
 
 
 def paper_elliptic_accelerations() -> dict[str, sp.Expr]:
