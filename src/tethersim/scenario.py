@@ -713,7 +713,7 @@ class SimulationTable(_Table):
         float,
         _Quantity(DIMENSIONLESS, "integrator tolerance", lower=0.0, upper=1e-3, reason="not a usable tolerance"),
     ] = _SOLVER_DEFAULTS.tolerance
-    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on the integrator steps (0: none)")] = (
+    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on heyoka's steps in one run (0: none)")] = (
         _SOLVER_DEFAULTS.max_steps
     )
 

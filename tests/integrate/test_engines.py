@@ -198,3 +198,61 @@ def test_tension_at_each_sample_follows_its_mode(demo_problem) -> None:
     np.testing.assert_array_equal(trajectory.tension[clipped], 0.0)
     # 1e-12 relative: the same law evaluated in another order of operations
     np.testing.assert_allclose(trajectory.tension[~clipped], demand[~clipped], rtol=1e-12, atol=1e-12 * demand.max())
+
+
+def _compiled_and_math_derivatives(problem) -> tuple[np.ndarray, np.ndarray]:
+    """First Taylor coefficients of the compiled integrator at the start of a run, and the same
+    derivatives from the right-hand side evaluated with ``math`` (both in scaled variables)."""
+    import importlib
+
+    driver_module = importlib.import_module("tethersim.integrate.run")
+    driver = driver_module._Driver(problem, None)
+    phase = driver.phases[0]
+    system = driver.system(phase)
+    y0 = np.asarray(system.initial_vector(driver.orbit_state, driver_module._tether_state(problem), driver.scaling))
+    driver.start_attitude_mode(y0)
+    pars = driver.parameters(system, phase, 0.0)
+    driver.start_tension_mode(system, phase, 0.0, y0, pars)
+    pars = driver.parameters(system, phase, 0.0)
+    engine = driver.engine(phase)
+    compiled = engine._compiled(system, len(pars))
+    raw = [*pars, *engine._raw_tail]
+    ta = compiled.integrator
+    ta.pars[:] = raw + compiled.constants(raw)
+    ta.time = 0.0
+    ta.state[:] = y0 / engine.scales
+    ta.step(write_tc=True)
+    expected = engine.time_scale / engine.scales * np.asarray(system.right_hand_side(math, 0.0, list(y0), pars))
+    return np.array(ta.tc[:, 1]), expected
+
+
+@pytest.mark.parametrize("orbit", ["circular", "elliptic"])
+def test_compiled_right_hand_side_equals_the_math_right_hand_side(demo_problem, orbit: str) -> None:
+    """The compiled system (coefficients kept apart from the series, constants computed in
+    Python) gives the derivatives that the same equations give in floats."""
+    problem = replace(demo_problem, initial=replace(demo_problem.initial, l=3e3, l_dot=4.0, phi=-0.3, phi_dot=2e-4,
+                                                        alpha=0.2, alpha_dot=-1e-3))
+    if orbit == "elliptic":
+        problem = replace(problem, orbit=EllipticOrbit.from_perigee_apogee(
+            EARTH.mu, EARTH.radius + 300e3, EARTH.radius + 360e3, 1.0))
+    compiled, expected = _compiled_and_math_derivatives(problem)
+    np.testing.assert_allclose(compiled, expected, rtol=1e-12, atol=1e-15 * np.max(np.abs(expected)))
+
+
+def test_scaled_series_multiply_their_coefficients_apart() -> None:
+    import heyoka as hy
+
+    constants = _Constants(hy, n_raw=2)
+    x, y = hy.make_vars("x", "y")
+    product = constants.scaled(constants.parameter(0), x) * constants.scaled(constants.parameter(1), y) ** 2
+    assert str(constants.expression(product)) == "(p2 * (x * y**2.0000000000000000))"
+
+
+def test_differently_scaled_series_are_summed_in_full() -> None:
+    # p0 x + p1 y is never p0 (x + (p1/p0) y): a runtime coefficient may be zero.
+    import heyoka as hy
+
+    constants = _Constants(hy, n_raw=2)
+    x, y = hy.make_vars("x", "y")
+    total = constants.scaled(constants.parameter(0), x) + constants.scaled(constants.parameter(1), y)
+    assert str(constants.expression(total)) == "((p0 * x) + (p1 * y))"

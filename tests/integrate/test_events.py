@@ -4,13 +4,14 @@ end of time; statuses; the Python-callable law."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from tethersim.control.tension import CallableTension, ConstantTension, LinearFeedback, UniformDeployment
 from tethersim.integrate import RunStatus, run
-from tethersim.integrate.problem import EventSettings, ProblemError
+from tethersim.integrate.problem import DEFAULT_MAX_STEPS, EventSettings, Problem, ProblemError, SolverSettings
 
 from conftest import circular_rate
 
@@ -146,12 +147,33 @@ def test_retrieval_event_is_located_at_the_minimum_length(make_problem, engine) 
     np.testing.assert_allclose(event.time, (100.0 - 1.0) / 2.0, rtol=1e-10)
 
 
-def test_retrieval_to_zero_length_ends_as_non_finite_not_as_an_exception(make_problem) -> None:
-    """Without a minimum length the angle equation's 1/I_C singularity at l = 0 ends the run."""
+def _retrieval_to_zero(make_problem, max_steps: int) -> Problem:
     problem = make_problem(UniformDeployment(rate=-2.0), duration=PERIOD, output_step=1.0, l=100.0, l_dot=-2.0,
                            phi=0.1)
-    trajectory = run(problem)
-    assert trajectory.status is RunStatus.NON_FINITE and 0.0 < trajectory.state[-1, 4] < 100.0
+    return replace(problem, solver=replace(problem.solver, max_steps=max_steps))
+
+
+def test_retrieval_to_zero_length_ends_at_the_step_limit_not_as_an_exception(make_problem) -> None:
+    """Without a minimum length the tether spins up without bound as l -> 0 (I_C (theta_dot +
+    phi_dot) is kept while I_C -> 0): the steps shrink towards the singularity at t = 50 s and
+    never reach it, so the step limit ends the run, with its samples kept."""
+    trajectory = run(_retrieval_to_zero(make_problem, 20_000))
+    assert trajectory.status is RunStatus.STEP_LIMIT
+
+
+def test_retrieval_to_zero_length_keeps_the_samples_before_the_singularity(make_problem) -> None:
+    trajectory = run(_retrieval_to_zero(make_problem, 20_000))
+    np.testing.assert_allclose(trajectory.state[-1, 4], 100.0 - 2.0 * trajectory.time[-1], rtol=1e-9)
+
+
+@pytest.mark.parametrize("max_steps", [500, 2_000])
+def test_the_step_limit_bounds_the_steps_of_the_whole_run(make_problem, max_steps: int) -> None:
+    trajectory = run(_retrieval_to_zero(make_problem, max_steps))
+    assert trajectory.n_steps == max_steps
+
+
+def test_runs_have_a_finite_step_limit_by_default() -> None:
+    assert 0 < SolverSettings().max_steps == DEFAULT_MAX_STEPS
 
 
 def test_paying_out_the_whole_spacecraft_mass_ends_the_run(make_problem, engine) -> None:

@@ -189,6 +189,8 @@ class _Constants:
 
     def binary(self, op: str, left: Any, right: Any) -> Any:
         """``left op right`` where at least one side is a constant."""
+        if isinstance(left, _Scaled) or isinstance(right, _Scaled):
+            return self.scaled_binary(op, left, right)
         if not (_is_constant_like(left) and _is_constant_like(right)):
             a, b = self.expression(left), self.expression(right)
             if op == "+":
@@ -235,10 +237,69 @@ class _Constants:
             names = [a.name if isinstance(a, _Constant) else _literal(float(a)) for a in args]
             key = (name, *(_key_of(a) for a in args))
             return self.record(key, f"{name}({', '.join(names)})", tuple(a for a in args if isinstance(a, _Constant)))
-        return getattr(self.hy, name)(*(self.expression(a) for a in args))
+        return _Scaled(self, 1.0, getattr(self.hy, name)(*(self.expression(a) for a in args)))
+
+    def scaled(self, coefficient: Any, series: Any) -> Any:
+        """``coefficient * series`` kept apart (a number or constant times a heyoka expression)."""
+        if isinstance(coefficient, (int, float)) and float(coefficient) == 0.0:
+            return 0.0
+        return _Scaled(self, coefficient, series)
+
+    def _coefficient(self, op: str, left: Any, right: Any) -> Any:
+        """``left op right`` of two coefficients: a number if both are numbers, else a constant."""
+        if isinstance(left, (int, float)) and isinstance(right, (int, float)):
+            x, y = float(left), float(right)
+            return x * y if op == "*" else x / y if op == "/" else x**y
+        return self.binary(op, left, right)
+
+    def scaled_binary(self, op: str, left: Any, right: Any) -> Any:
+        """``left op right`` where at least one side is a scaled series.
+
+        Products, quotients and integer powers multiply the coefficients (constants, computed
+        before the propagation) and the series apart; a sum of two series with the same
+        coefficient keeps it outside. Anything else is formed in full.
+        """
+        a = left if isinstance(left, _Scaled) else None
+        b = right if isinstance(right, _Scaled) else None
+        combine = self._coefficient
+        if op == "*":
+            if a is not None and b is not None:
+                return self.scaled(combine("*", a.coefficient, b.coefficient), a.series * b.series)
+            if a is not None and _is_constant_like(right):
+                return self.scaled(combine("*", a.coefficient, right), a.series)
+            if b is not None and _is_constant_like(left):
+                return self.scaled(combine("*", left, b.coefficient), b.series)
+        elif op == "/":
+            if a is not None and b is not None:
+                return self.scaled(combine("/", a.coefficient, b.coefficient), a.series / b.series)
+            if a is not None and _is_constant_like(right):
+                return self.scaled(combine("/", a.coefficient, right), a.series)
+            if b is not None and _is_constant_like(left):
+                return self.scaled(combine("/", left, b.coefficient), 1.0 / b.series)
+        elif op == "**":
+            if a is not None and isinstance(right, (int, float)) and float(right).is_integer():
+                return self.scaled(combine("**", a.coefficient, right), a.series ** float(right))
+        elif op in ("+", "-") and a is not None and b is not None and _key_of(a.coefficient) == _key_of(b.coefficient):
+            return self.scaled(a.coefficient, a.series + b.series if op == "+" else a.series - b.series)
+        x, y = self.expression(left), self.expression(right)
+        if op == "+":
+            return _Scaled(self, 1.0, x + y)
+        if op == "-":
+            return _Scaled(self, 1.0, x - y)
+        if op == "*":
+            return _Scaled(self, 1.0, x * y)
+        if op == "/":
+            return _Scaled(self, 1.0, x / y)
+        return _Scaled(self, 1.0, x**y)
 
     def expression(self, value: Any) -> Any:
-        """``value`` for heyoka: a constant becomes a runtime parameter, a number an expression."""
+        """``value`` for heyoka: a constant becomes a runtime parameter, a number an expression,
+        a scaled series the product of its coefficient's parameter and the series."""
+        if isinstance(value, _Scaled):
+            c = value.coefficient
+            if isinstance(c, (int, float)):
+                return value.series if float(c) == 1.0 else self.hy.expression(float(c)) * value.series
+            return self.expression(c) * value.series
         if isinstance(value, _Constant):
             if value.key[0] == "p":
                 return self.hy.par[value.key[1]]
@@ -283,6 +344,40 @@ class _RecordingNamespace:
         def call(*args: Any) -> Any:
             return constants.function(name, args)
         return call
+
+
+class _Scaled:
+    """A heyoka expression times a coefficient (a number or a :class:`_Constant`), while the
+    integrator is built.
+
+    Every product of a runtime parameter and a series costs a Taylor integrator a pass over
+    all orders at every step. Keeping the coefficient apart lets products and quotients of
+    scaled series multiply their coefficients as constants (computed in Python before each
+    propagation): ``(s_r z)**-2 * mu`` becomes one parameter times ``z**-2``. Sums keep a
+    shared coefficient outside; no coefficient is ever divided out of a sum (a runtime
+    coefficient may be zero).
+    """
+
+    __slots__ = ("recorder", "coefficient", "series")
+
+    def __init__(self, recorder: _Constants, coefficient: Any, series: Any) -> None:
+        self.recorder = recorder
+        self.coefficient = coefficient
+        self.series = series
+
+    def __neg__(self) -> Any:
+        return self.recorder.scaled(-self.coefficient, self.series)
+
+    def __pos__(self) -> Any:
+        return self
+
+    def __bool__(self) -> bool:
+        raise TypeError("a series has no truth value while the integrator is built")
+
+
+for _op, _name in (("+", "add"), ("-", "sub"), ("*", "mul"), ("/", "truediv"), ("**", "pow")):
+    setattr(_Scaled, f"__{_name}__", _operator(_op, False))
+    setattr(_Scaled, f"__r{_name}__", _operator(_op, True))
 
 
 def _is_constant_like(value: Any) -> bool:
@@ -373,7 +468,7 @@ class HeyokaEngine:
     time_scale : float
         Scale of time, in integration units (``1 / omega`` for the dimensional forms).
     max_steps : int
-        Step limit of one propagation (0: none).
+        Step limit of one propagation (0: none), unless :meth:`propagate` is given one.
     """
 
     name = "heyoka"
@@ -437,8 +532,8 @@ class HeyokaEngine:
         pars = [constants.parameter(i) for i in range(n_pars)]
         scales = [constants.parameter(n_pars + i) for i in range(system.n_state)]
         time_scale = constants.parameter(n_pars + system.n_state)
-        y = [s * zi for s, zi in zip(scales, z)]
-        t = time_scale * hy.time
+        y = [constants.scaled(s, zi) for s, zi in zip(scales, z)]
+        t = constants.scaled(time_scale, hy.time)
         ns = constants.namespace
         rhs = system.right_hand_side(ns, t, y, pars)
         scaled_rhs = [constants.expression(time_scale / s * f) for f, s in zip(rhs, scales)]
@@ -453,7 +548,7 @@ class HeyokaEngine:
 
     def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
-                  scaled_grid: Iterable[float] | None = None) -> SegmentResult:
+                  scaled_grid: Iterable[float] | None = None, max_steps: int | None = None) -> SegmentResult:
         """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at any event.
 
         All events of the compiled integrator are armed (``armed`` is for the scipy engine;
@@ -462,7 +557,8 @@ class HeyokaEngine:
         keeping the event cooldowns so that the event it stopped at does not trigger again
         at once; the parameters may have changed (a mode switch). ``scaled_grid``, if given,
         holds the floats of ``grid / time_scale``, converted once by a caller that propagates
-        over parts of one grid.
+        over parts of one grid. ``max_steps`` replaces the engine's step limit for this call
+        (the caller's budget for the rest of a run).
         """
         compiled = self._compiled(system, len(pars))
         ta = compiled.integrator
@@ -478,7 +574,8 @@ class HeyokaEngine:
         # ndarray (about 10 ns against 35 ns a time, a tenth of a heyoka run on the demo grid).
         full_grid = [ta.time]
         full_grid += scaled_grid if scaled_grid is not None else (np.asarray(grid, dtype=float) / T).tolist()
-        outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=self.max_steps)
+        limit = self.max_steps if max_steps is None else max_steps
+        outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=limit)
         # The first row is the start of this call, which the caller has already recorded.
         states = out[1:]
         states *= S  # back from the scaled variables, in place: out is this call's own array

@@ -220,6 +220,10 @@ class Phase:
                      for i, piece in enumerate(pieces()))
 
 
+#: heyoka steps a run may take unless told otherwise (about half a minute of steps).
+DEFAULT_MAX_STEPS = 10_000_000
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Engine and accuracy.
@@ -233,12 +237,18 @@ class SolverSettings:
         machine epsilons (2.2e-14) if smaller, with ``atol`` = ``rtol`` times the scale of
         each state variable.
     max_steps : int
-        Upper bound on the number of steps in one run (0: none).
+        Upper bound on heyoka's steps in one run, over all its phases (0: none); the run
+        then ends with status ``step_limit``, keeping its samples. The default,
+        :data:`DEFAULT_MAX_STEPS`, is far above what a mission takes (the demo takes a few
+        hundred steps an orbit) and ends a run that would not end otherwise: a retrieval
+        to zero length spins the tether up without bound (``I_C (theta_dot + phi_dot)`` is
+        kept while ``I_C -> 0``), so the steps shrink towards the singularity and never
+        reach it. The scipy engine has its own limit (its smallest step).
     """
 
     engine: Literal["heyoka", "scipy"] = "heyoka"
     tolerance: float = 1e-14
-    max_steps: int = 0
+    max_steps: int = DEFAULT_MAX_STEPS
 
 
 @dataclass(frozen=True)

@@ -322,6 +322,11 @@ class _Driver:
             if remaining.size == 0:
                 chunk_index += 1
                 continue
+            limit = problem.solver.max_steps
+            if limit and n_steps >= limit and isinstance(self.engine(phase), HeyokaEngine):
+                status = RunStatus.STEP_LIMIT  # the budget went in the propagation that ended at an event
+                self.events.append(Event(t * scaling.time, "step_limit", status.value))
+                break
             engine = self.engine(phase)
             engine_names.add(engine.name)
             config = len(self.configurations) - 1
@@ -334,7 +339,8 @@ class _Driver:
                     grid_list = (grid / engine.time_scale).tolist()
                 start = offsets[chunk_index] + first
                 result = engine.propagate(system, pars, y, t, remaining, {}, resume=resume,
-                                          scaled_grid=grid_list[start:start + remaining.size])
+                                          scaled_grid=grid_list[start:start + remaining.size],
+                                          max_steps=limit - n_steps if limit else 0)
             resume = True  # from here on, the same phase goes on from where this propagation stopped
             n_steps += result.n_steps
             _append(times, states, config_runs, result.times, result.states, config)

@@ -84,6 +84,10 @@ def _with_inverse_radius(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[str]
     products instead of three powers and two divisions. The expressions are unchanged.
     """
     r = d.state_symbols()["r"]
+    # (a r**k + b r**k)**-1 -> ((a + b) r**k)**-1 -> (a + b)**-1 r**-k
+    exprs = [sp.expand_power_base(e.replace(
+        lambda x: x.is_Pow and x.exp.is_negative and x.base.is_Add and x.base.has(r),
+        lambda x: sp.factor(x.base) ** x.exp), force=True) for e in exprs]
     powers: set[int] = set()
     for expr in exprs:
         for power in expr.atoms(sp.Pow):
@@ -106,7 +110,7 @@ def _with_inverse_radius(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[str]
     replaced = [e.replace(lambda x: x.is_Pow and x.base == r and x.exp.is_Integer and x.exp < 0,
                           lambda x: symbols[int(-x.exp)]) for e in exprs]
     for e in replaced:
-        left = [x for x in e.atoms(sp.Pow) if x.base == r and x.exp.is_negative]
+        left = [x for x in e.atoms(sp.Pow) if x.base.has(r) and x.exp.is_negative]
         if left:
             raise AssertionError(f"negative powers of r left after the substitution: {left}")
     return replaced, lines
