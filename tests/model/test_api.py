@@ -31,3 +31,29 @@ def test_circular_accelerations_use_the_circular_rate_of_the_radius() -> None:
     omega = math.sqrt(params.mu / radius**3)
     expected = equations("coupled", "circular").accelerations(state, params.as_tuple()[:-1] + (omega,), 1.5, math)
     assert circular_accelerations("coupled", state, params, radius, tension=1.5) == tuple(expected)
+
+
+def _positions(l: float, phi: float):
+    from tethersim.model import positions_orbital
+
+    params = Parameters(**VALID)
+    state = [6.708e6, 0.0, 0.0, 1.1e-3, l, 0.0, phi, 0.0, 0.3, 0.0]
+    return params, positions_orbital(state, params, math)
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.4, -1.1])
+def test_orbital_positions_are_the_tether_length_apart(phi: float) -> None:
+    _, (x_sc, y_sc, x_end, y_end) = _positions(2.5e4, phi)
+    assert math.hypot(x_end - x_sc, y_end - y_sc) == pytest.approx(2.5e4, rel=1e-14)
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.4, -1.1])
+def test_orbital_positions_have_the_centre_of_mass_at_the_origin(phi: float) -> None:
+    """The spacecraft (m1 = m1_0 - rho l), the uniform tether between the two points and the end
+    body balance about the origin of the orbital frame."""
+    l = 2.5e4
+    params, (x_sc, y_sc, x_end, y_end) = _positions(l, phi)
+    m_t = params.rho * l
+    m1 = params.m1_0 - m_t
+    moment = [m1 * a + params.m2 * b + m_t * (a + b) / 2 for a, b in ((x_sc, x_end), (y_sc, y_end))]
+    assert max(abs(v) for v in moment) <= 1e-12 * params.total_mass * l

@@ -40,7 +40,7 @@ import numpy as np
 
 from tethersim.capsule.errors import CapsuleError, require_finite, require_positive
 from tethersim.capsule.kepler import Elements, circular_speed, orbital_elements
-from tethersim.model import _generated as gen
+from tethersim.model import positions_orbital
 from tethersim.model.parameters import Parameters
 
 __all__ = [
@@ -101,7 +101,7 @@ def orbital_frame_states(state: Sequence[float], params: Parameters) -> dict[str
     perturbed = list(s)
     perturbed[4] = complex(s[4], h * s[5])  # l + i h l_dot
     perturbed[6] = complex(s[6], h * s[7])  # phi + i h phi_dot
-    values = gen.positions_orbital(perturbed, params.as_tuple(), np)
+    values = positions_orbital(perturbed, params, np)
     x_sc, y_sc, x_end, y_end = (complex(v) for v in values)
     spacecraft = np.array([x_sc, y_sc])
     end = np.array([x_end, y_end])

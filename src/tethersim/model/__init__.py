@@ -42,6 +42,7 @@ __all__ = [
     "circular_accelerations",
     "derived_outputs",
     "equations",
+    "positions_orbital",
 ]
 
 FORMULATIONS = ("paper", "corrected", "coupled")
@@ -140,6 +141,27 @@ OUTPUT_METADATA: dict[str, tuple[str, str]] = {
 }
 
 
+def positions_orbital(state: Sequence[Any], params: Parameters, ns: Any = np) -> tuple[Any, Any, Any, Any]:
+    """Positions of the spacecraft's point O1 and of the end body in the orbital frame.
+
+    Parameters
+    ----------
+    state : sequence of 10
+        ``[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot]`` (SI): floats,
+        arrays (one column per component) or complex numbers.
+    params : Parameters
+    ns : namespace, optional
+        Provides ``sin`` and ``cos`` (numpy by default; ``cmath`` or numpy for complex states).
+
+    Returns
+    -------
+    tuple
+        ``(x_spacecraft, y_spacecraft, x_end, y_end)`` [m] from the system's centre of mass, x up
+        the local vertical, y along the orbital motion (generated from the model's geometry).
+    """
+    return tuple(gen.positions_orbital(list(state), params.as_tuple(), ns))
+
+
 def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params: Parameters,
                     tension: np.ndarray) -> dict[str, np.ndarray]:
     """Derived outputs at each sample, computed from the same generated source as the equations.
@@ -168,7 +190,7 @@ def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params
         energy = getattr(gen, f"{formulation}_jacobi_integral")(columns[4:], p[:-1] + (omega,), np)
     else:
         energy = getattr(gen, f"{formulation}_energy")(columns, p, np)
-    x_sc, y_sc, x_end, y_end = gen.positions_orbital(columns, p, np)
+    x_sc, y_sc, x_end, y_end = positions_orbital(columns, params)
     out = {
         "first_integral": getattr(gen, f"{formulation}_first_integral")(columns, p, np),
         "energy": energy,
