@@ -114,7 +114,7 @@ def test_phase_names_are_recorded(mission) -> None:
 
 def test_every_new_variable_has_units(mission) -> None:
     _, ds = mission
-    names = ["exit_tension", "tension_mode", "control_torque", "control_angular_impulse", "control_impulse",
+    names = ["exit_tension", "tension_mode", "control_torque", "control_angular_impulse", "control_impulse", "control_work",
              "sensed_acceleration", "sensed_acceleration_g0", "x_sensor_body", "y_sensor_body"]
     assert all("units" in ds[name].attrs and "long_name" in ds[name].attrs for name in names)
 

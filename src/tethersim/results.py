@@ -93,6 +93,8 @@ TRAJECTORY_METADATA: dict[str, tuple[str, str]] = {
     "control_torque": ("N m", "attitude-control torque on the spacecraft about the orbit normal"),
     "control_angular_impulse": ("N m s", "time integral of the attitude-control torque since the start"),
     "control_impulse": ("N m s", "time integral of the magnitude of the attitude-control torque since the start"),
+    "control_work": ("J", "work of the attitude-control torque since the start (with tension_work, the change "
+                          "of energy)"),
 }
 
 #: Codes of ``tension_mode`` (CF flag_values / flag_meanings).
@@ -365,7 +367,7 @@ def to_dataset(
     codes = {mode: code for code, mode in enumerate(TENSION_MODES)}
     variables["tension_mode"] = (np.array([codes[mode] for mode in modes], dtype=np.int32),
                                  *TRAJECTORY_METADATA["tension_mode"])
-    for name in ("control_torque", "control_angular_impulse", "control_impulse"):
+    for name in ("control_torque", "control_angular_impulse", "control_impulse", "control_work"):
         variables[name] = (np.asarray(getattr(trajectory, name), dtype=float), *TRAJECTORY_METADATA[name])
     for name, values in derived.items():
         if name in variables:

@@ -1,7 +1,8 @@
 """The spacecraft's attitude control: PD with a torque limit, on/off thrusters with a dead band.
 
 What is shown: the controllers' validation; the first integral K changes by exactly the time
-integral of the control torque (coupled formulation, elliptic orbit); the torque respects its
+integral of the control torque (coupled formulation, elliptic orbit) and the energy by exactly
+the torque's work (circular orbit, length locked); the torque respects its
 limit and its saturation is located; the thrusters keep the switching function inside the dead
 band after settling; the impulse used is the torque times the firing time; the attitude
 control off (the paper's failure case) lets the spacecraft swing, on it holds it.
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 
 from tethersim.control.attitude import AttitudeError, PDAttitudeControl, ThrusterAttitudeControl
-from tethersim.control.tension import LinearFeedback
+from tethersim.control.tension import LinearFeedback, UniformDeployment
 from tethersim.integrate import run
 from tethersim.integrate.problem import EllipticOrbit, EventSettings
 from tethersim.model import derived_outputs
@@ -95,6 +96,40 @@ def test_control_changes_the_first_integral_measurably(controlled) -> None:
     # The balance above would hold trivially if the torque integral were zero.
     _, trajectory = controlled
     assert abs(trajectory.control_angular_impulse[-1]) > 0.1  # N m s
+
+
+@pytest.fixture(params=["pd", "thrusters"])
+def held_length(request, make_problem):
+    """Length locked (the tension does no work) and no arm: only the controller changes the
+    energy (the Jacobi integral on this circular orbit)."""
+    controller = PD if request.param == "pd" else THRUSTERS
+    problem = make_problem(UniformDeployment(rate=0.0), duration=PERIOD, output_step=20.0, l=20e3, phi=0.3,
+                           alpha=0.2, params=dict(Delta=0.0))
+    problem = replace(problem, attitude=controller)
+    trajectory = run(problem)
+    energy = derived_outputs("coupled", "circular", trajectory.state, problem.params, trajectory.tension)["energy"]
+    return trajectory, energy
+
+
+def test_energy_changes_by_the_work_of_the_control_torque(held_length) -> None:
+    trajectory, energy = held_length
+    residual = energy - energy[0] - trajectory.tension_work - trajectory.control_work
+    np.testing.assert_allclose(residual, 0.0, rtol=0, atol=1e-12 * abs(energy[0]))
+
+
+def test_the_control_torque_does_measurable_work(held_length) -> None:
+    # The balance above would hold trivially if the torque did no work.
+    trajectory, energy = held_length
+    assert np.abs(trajectory.control_work).max() > 1e3 * 1e-12 * abs(energy[0])
+
+
+@pytest.mark.parametrize("controller", [PD, THRUSTERS], ids=["pd", "thrusters"])
+def test_dimensionless_form_gives_the_same_control_work(make_problem, controller) -> None:
+    runs = [run(replace(make_problem(UniformDeployment(rate=0.0), duration=PERIOD, output_step=20.0, l=20e3, phi=0.3,
+                                     alpha=0.2, params=dict(Delta=0.0), dimensionless=dimensionless),
+                        attitude=controller)) for dimensionless in (False, True)]
+    dimensional, scaled = (r.control_work for r in runs)
+    np.testing.assert_allclose(scaled, dimensional, rtol=0, atol=1e-10 * np.abs(dimensional).max())
 
 
 def test_pd_torque_never_exceeds_its_limit(deployment) -> None:

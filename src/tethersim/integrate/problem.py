@@ -456,6 +456,9 @@ class Trajectory:
         ``int M_c dt`` since t = 0 [N m s].
     control_impulse : ndarray, shape (n,)
         ``int |M_c| dt`` since t = 0 [N m s].
+    control_work : ndarray, shape (n,)
+        Work of the control torque's generalised forces since t = 0 [J]: with the tension's
+        work, what the energy (the Jacobi integral on a circular orbit) gains.
     tension_mode : ndarray of str, shape (n,)
         ``law`` (the demand applied), ``floor`` / ``ceiling`` (held by the deployer) or
         ``clipped`` (slack, tension zero).
@@ -483,12 +486,13 @@ class Trajectory:
     control_torque: np.ndarray | None = None
     control_angular_impulse: np.ndarray | None = None
     control_impulse: np.ndarray | None = None
+    control_work: np.ndarray | None = None
     tension_mode: np.ndarray | None = None
     phase_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = self.time.size
-        for name in ("control_torque", "control_angular_impulse", "control_impulse"):
+        for name in ("control_torque", "control_angular_impulse", "control_impulse", "control_work"):
             if getattr(self, name) is None:
                 setattr(self, name, np.zeros(n))
         if self.tension_mode is None:

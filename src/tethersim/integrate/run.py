@@ -71,10 +71,10 @@ def _variable_scales(problem: Problem, form: str, n_quadratures: int,
         m = problem.params.total_mass
         lam = l_scale / L
         unit_work = m * omega**2 * L**2
-        extra = [impulse * omega / unit_work] * (n_quadratures - 1)
+        extra = [impulse * omega / unit_work] * (n_quadratures - 1)  # impulses; the torque's work alike
         return np.array([lam, lam, 1.0, 1.0, 1.0, 1.0, work / unit_work, *extra]), 1.0
     tether = [l_scale, l_scale * omega, 1.0, omega, 1.0, omega]
-    extra = [impulse] * (n_quadratures - 1)
+    extra = [impulse, impulse, impulse * omega][: n_quadratures - 1]
     if form == "circular":
         return np.array([*tether, work, *extra]), 1.0 / omega
     r = _orbit_state(problem)[0]
@@ -112,7 +112,7 @@ class _Driver:
         self.events: list[Event] = []
         self.configurations: list[_Configuration] = []
         self.modes = Modes()
-        n_quadratures = 3 if problem.attitude is not None else 1
+        n_quadratures = 4 if problem.attitude is not None else 1
         self.scales, self.time_scale = _variable_scales(problem, self.form, n_quadratures, self.phases)
         self._engines: dict[bool, HeyokaEngine | ScipyEngine] = {}
 
@@ -491,10 +491,12 @@ class _Driver:
         else:
             phase_of = np.repeat(np.array(parents, dtype=int), counts)
         system = self.configurations[0].system
-        t_si, full, work, angular, used = system.to_si(t_int, y_int, self.orbit_state[0], self.omega, self.scaling)
+        t_si, full, work, angular, used, control_work = system.to_si(t_int, y_int, self.orbit_state[0], self.omega,
+                                                                     self.scaling)
         return Trajectory(time=t_si, state=full, tension=tension, tension_work=work, segment=phase_of, status=status,
                           events=self.events, engine=engine, wall_time=wall, n_steps=n_steps,
                           control_torque=torque, control_angular_impulse=angular, control_impulse=used,
+                          control_work=control_work,
                           tension_mode=mode,
                           phase_names=tuple(p.name or f"phase {i}" for i, p in
                                             enumerate(p for p in self.phases if not p.internal)))

@@ -7,14 +7,16 @@ namespace (``heyoka`` for the compiled Taylor integrator, ``math`` for the scipy
 are evaluated.
 
 Integrated variables: the state, then quadratures. ``W`` is the work of the tension's
-generalised forces; with an attitude controller, ``H`` is the angular impulse ``int M_c dt``
-and ``U`` the impulse used ``int |M_c| dt``:
+generalised forces; with an attitude controller, ``H`` is the angular impulse ``int M_c dt``,
+``U`` the impulse used ``int |M_c| dt`` and ``V`` the work of the torque's generalised forces,
+``int M_c (theta_dot + phi_dot + alpha_dot) dt`` (on a circular orbit, where the Jacobi integral
+is the energy, ``int M_c (phi_dot + alpha_dot) dt``):
 
-- elliptic: ``[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot, W (, H, U)]``
-- circular: ``[l, l_dot, phi, phi_dot, alpha, alpha_dot, W (, H, U)]``
-- dimensionless: ``[lam, lam', phi, phi', alpha, alpha', w (, h, u)]`` in ``tau = omega t``,
-  with ``lam = l / L``, ``w = W / (m omega^2 L^2)``, ``h = H omega / (m omega^2 L^2)`` and ``L``
-  the orbit radius.
+- elliptic: ``[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot, W (, H, U, V)]``
+- circular: ``[l, l_dot, phi, phi_dot, alpha, alpha_dot, W (, H, U, V)]``
+- dimensionless: ``[lam, lam', phi, phi', alpha, alpha', w (, h, u, v)]`` in ``tau = omega t``,
+  with ``lam = l / L``, ``w = W / (m omega^2 L^2)``, ``h = H omega / (m omega^2 L^2)``,
+  ``v = V / (m omega^2 L^2)`` and ``L`` the orbit radius.
 
 Runtime parameters, in order (:meth:`PhaseSystem.parameter_vector`): the model parameters
 of the form; the fixed block (:data:`FIXED_PARS`); the controller's values and modes; one
@@ -145,7 +147,7 @@ class PhaseSystem:
         self._torque_accelerations = getattr(gen, f"{formulation}_{form}_torque_accelerations")
         self.n_model_pars = {"elliptic": 8, "circular": 8, "dimensionless": 5}[form]
         self.n_base = 10 if form == "elliptic" else 6
-        self.n_state = self.n_base + 1 + (2 if attitude_type is not None else 0)
+        self.n_state = self.n_base + 1 + (3 if attitude_type is not None else 0)
         self.offset = STATE_OFFSET[form]
         k = self.n_model_pars
         self._fixed = {name: k + i for i, name in enumerate(FIXED_PARS)}
@@ -304,8 +306,18 @@ class PhaseSystem:
             out += [rate, a]
         out.append(self.power(state, model_pars, tension, ns))
         if self.attitude_type is not None:
-            out += [torque, torque_abs]
+            out += [torque, torque_abs, self.torque_power(state, torque)]
         return out
+
+    def torque_power(self, state: Sequence[Any], torque: Any) -> Any:
+        """Power of the control torque's generalised forces (``Q_theta = Q_phi = Q_alpha = M_c``),
+        in integration units: ``M_c`` times the body's absolute rate (its rate relative to the
+        orbital frame on a circular orbit, where the energy is the Jacobi integral)."""
+        o = self.offset
+        rate = state[o + 3] + state[o + 5]
+        if self.form == "elliptic":
+            rate = state[3] + rate
+        return torque * rate
 
     def power(self, state: list[Any], model_pars: list[Any], tension: Any, ns: Any) -> Any:
         """Power of the tension's generalised forces (integration units)."""
@@ -411,8 +423,9 @@ class PhaseSystem:
         return [l / L, l_dot * T / L, phi, phi_dot * T, alpha, alpha_dot * T, *quadratures]
 
     def to_si(self, times: np.ndarray, ys: np.ndarray, orbit_radius: float, omega: float,
-              scaling: Scaling) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Times [s], full SI states (n, 10), work [J], angular impulse and impulse used [N m s]."""
+              scaling: Scaling) -> tuple[np.ndarray, ...]:
+        """Times [s], full SI states (n, 10), work [J], angular impulse and impulse used [N m s],
+        work of the control torque [J]."""
         ys = np.atleast_2d(ys)
         n = ys.shape[0]
         t_si = np.asarray(times, dtype=float) * scaling.time
@@ -421,10 +434,11 @@ class PhaseSystem:
         impulse_scale = scaling.factor("N m s")
         if self.attitude_type is not None:
             angular, used = ys[:, nb + 1] * impulse_scale, ys[:, nb + 2] * impulse_scale
+            control_work = ys[:, nb + 3] * scaling.work
         else:
-            angular, used = np.zeros(n), np.zeros(n)
+            angular, used, control_work = np.zeros(n), np.zeros(n), np.zeros(n)
         if self.form == "elliptic":
-            return t_si, ys[:, :10], work, angular, used  # a view: the SI state as integrated
+            return t_si, ys[:, :10], work, angular, used, control_work  # a view: the SI state as integrated
         T, L = scaling.time, scaling.length
         full = np.empty((n, 10))
         full[:, 0] = orbit_radius
@@ -437,4 +451,4 @@ class PhaseSystem:
         full[:, 7] = ys[:, 3] / T
         full[:, 8] = ys[:, 4]
         full[:, 9] = ys[:, 5] / T
-        return t_si, full, work, angular, used
+        return t_si, full, work, angular, used, control_work
