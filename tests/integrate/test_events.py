@@ -172,6 +172,33 @@ def test_the_step_limit_bounds_the_steps_of_the_whole_run(make_problem, max_step
     assert trajectory.n_steps == max_steps
 
 
+@pytest.fixture(params=[100, 300])
+def limited_demo(request):
+    """The demo with a step limit below the 327 steps it needs: its slack phase ends at a
+    located event after a few steps, so the limit must hold across two propagations."""
+    from pathlib import Path
+
+    from tethersim.scenario import Scenario
+
+    demo = Scenario.from_toml(Path(__file__).resolve().parents[2] / "examples" / "demo.toml").to_problem()
+    return request.param, run(replace(demo, solver=replace(demo.solver, max_steps=request.param)))
+
+
+def test_a_limited_run_ends_at_the_step_limit(limited_demo) -> None:
+    _, trajectory = limited_demo
+    assert trajectory.status is RunStatus.STEP_LIMIT
+
+
+def test_the_step_limit_counts_the_steps_of_every_propagation(limited_demo) -> None:
+    max_steps, trajectory = limited_demo
+    assert trajectory.n_steps == max_steps
+
+
+def test_the_limited_run_went_past_the_slack_phase(limited_demo) -> None:
+    _, trajectory = limited_demo
+    assert "retension" in [e.kind for e in trajectory.events]
+
+
 def test_runs_have_a_finite_step_limit_by_default() -> None:
     assert 0 < SolverSettings().max_steps == DEFAULT_MAX_STEPS
 

@@ -307,6 +307,7 @@ class _Driver:
         times, states, config_runs = [np.array([0.0])], [y[None, :]], [[0, 1]]
         engine_names: set[str] = set()
         n_steps = 0
+        heyoka_steps, limit = 0, problem.solver.max_steps  # the step limit counts heyoka's steps
         start_wall = time.perf_counter()
 
         chunks = _chunks(grid, 50 if self.progress is not None else 1)
@@ -322,12 +323,11 @@ class _Driver:
             if remaining.size == 0:
                 chunk_index += 1
                 continue
-            limit = problem.solver.max_steps
-            if limit and n_steps >= limit and isinstance(self.engine(phase), HeyokaEngine):
+            engine = self.engine(phase)
+            if limit and heyoka_steps >= limit and isinstance(engine, HeyokaEngine):
                 status = RunStatus.STEP_LIMIT  # the budget went in the propagation that ended at an event
                 self.events.append(Event(t * scaling.time, "step_limit", status.value))
                 break
-            engine = self.engine(phase)
             engine_names.add(engine.name)
             config = len(self.configurations) - 1
             if isinstance(engine, ScipyEngine):
@@ -340,7 +340,8 @@ class _Driver:
                 start = offsets[chunk_index] + first
                 result = engine.propagate(system, pars, y, t, remaining, {}, resume=resume,
                                           scaled_grid=grid_list[start:start + remaining.size],
-                                          max_steps=limit - n_steps if limit else 0)
+                                          max_steps=limit - heyoka_steps if limit else 0)
+                heyoka_steps += result.n_steps
             resume = True  # from here on, the same phase goes on from where this propagation stopped
             n_steps += result.n_steps
             _append(times, states, config_runs, result.times, result.states, config)

@@ -75,7 +75,8 @@ def _function(name: str, signature: str, doc: str, unpack: list[str], exprs: lis
 
 
 def _with_inverse_radius(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[str]]:
-    """``exprs`` with every ``r**-k`` written as ``r_inv_k``, and the lines that define them.
+    """``exprs`` with every ``r**-k`` written as ``r_inv``, ``r_inv2``, ..., and the lines that
+    define them.
 
     ``r_inv = 1/r`` is the one division; higher powers are products of lower ones (squares
     where they can be). In a Taylor integrator a division or a general power of a series costs
@@ -96,13 +97,15 @@ def _with_inverse_radius(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[str]
     if not powers:
         return exprs, []
     names = {1: "r_inv"}
-    needed = set(powers)
-    for k in sorted(powers, reverse=True):  # the factors each power is built from
-        while k > 1:
-            needed |= {k // 2, k - k // 2}
-            k = k - k // 2
+    needed: set[int] = set()  # the powers above 1 and the factors they are built from
+    stack = list(powers)
+    while stack:
+        k = stack.pop()
+        if k > 1 and k not in needed:
+            needed.add(k)
+            stack += [k // 2, k - k // 2]
     lines = ["r_inv = 1/r"]
-    for k in sorted(needed - {1}):
+    for k in sorted(needed):
         names[k] = f"r_inv{k}"
         a, b = k // 2, k - k // 2
         lines.append(f"{names[k]} = {names[a]}*{names[b]}")
