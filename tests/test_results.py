@@ -27,6 +27,7 @@ from fake_run import (
 from tethersim.integrate.problem import RunStatus, Trajectory
 from tethersim.model import OUTPUT_METADATA
 from tethersim.results import (
+    MODEL_RANGE_LENGTH_OVER_RADIUS,
     TRAJECTORY_METADATA,
     ResultFileError,
     events_of,
@@ -252,6 +253,27 @@ def test_format_summary_shows_the_numbers(ds):
     assert f"{math.degrees(abs(PHI_PEAK)):.4g} deg" in text
     assert "12.5 N" in text
     assert len(text.splitlines()) <= 13
+
+
+def test_summary_gives_the_largest_length_over_radius(ds):
+    expected = float(np.max(ds["l"].values / ds["r"].values))
+    assert summary(ds)["max_length_over_radius"] == expected
+
+
+def _with_length_over_radius(ds: xr.Dataset, ratio: float) -> xr.Dataset:
+    out = ds.copy(deep=True)
+    out["l"].values[:] = ratio * out["r"].values
+    return out
+
+
+def test_format_summary_flags_a_run_beyond_the_model_range(ds):
+    ratio = 1.01 * MODEL_RANGE_LENGTH_OVER_RADIUS
+    assert "beyond the model's range" in format_summary(summary(_with_length_over_radius(ds, ratio)))
+
+
+def test_format_summary_does_not_flag_a_run_within_the_model_range(ds):
+    ratio = 0.99 * MODEL_RANGE_LENGTH_OVER_RADIUS
+    assert "beyond the model's range" not in format_summary(summary(_with_length_over_radius(ds, ratio)))
 
 
 @pytest.mark.parametrize(

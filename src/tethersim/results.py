@@ -52,6 +52,7 @@ if TYPE_CHECKING:
     from tethersim.integrate.problem import Problem, Trajectory
 
 __all__ = [
+    "MODEL_RANGE_LENGTH_OVER_RADIUS",
     "REQUIRED_VARIABLES",
     "STATE_METADATA",
     "ResultFileError",
@@ -96,6 +97,10 @@ TRAJECTORY_METADATA: dict[str, tuple[str, str]] = {
     "control_work": ("J", "work of the attitude-control torque since the start (with tension_work, the change "
                           "of energy)"),
 }
+
+#: ``l / r`` above which a summary says that the run left the model's range: the neglected
+#: third-order gravity (relative size ``l / r``) is then a tenth of the forces or more.
+MODEL_RANGE_LENGTH_OVER_RADIUS = 0.1
 
 #: Codes of ``tension_mode`` (CF flag_values / flag_meanings).
 TENSION_MODES = ("law", "floor", "ceiling", "clipped")
@@ -555,7 +560,12 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
         - ``micro_acceleration_peak_frequency_hz`` and ``..._amplitude_m_per_s2``: the largest
           peak (zero frequency excluded) of the body-axis spectra, when the result has them
           (:func:`tethersim.simulation.add_micro_acceleration_spectra`), else NaN;
-        - ``control_impulse_n_m_s``: ``int |M_c| dt`` over the run (0 without control).
+        - ``control_impulse_n_m_s``: ``int |M_c| dt`` over the run (0 without control);
+        - ``max_length_over_radius``: largest ``l / r``. The model's gravity is second order
+          in ``l / r``; the neglected third-order terms change the tension and the libration
+          by a fraction of about ``l / r`` (``docs/model.md`` section 6: 0.36 % for the demo at
+          ``l / r = 0.0037``). :func:`format_summary` flags a run beyond
+          :data:`MODEL_RANGE_LENGTH_OVER_RADIUS`.
 
         Extremes ignore non-finite samples (NaN if there are none).
     """
@@ -615,6 +625,9 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
                 peak_amplitude = float(amplitude[index])
                 peak_frequency = float(np.asarray(ds["frequency"].values)[1:][index])
     impulse = np.asarray(ds["control_impulse"].values, dtype=float) if "control_impulse" in ds else np.zeros(1)
+    ratio = length / np.asarray(ds["r"].values, dtype=float)
+    ratio = ratio[np.isfinite(ratio)]
+    max_ratio = float(ratio.max()) if ratio.size else math.nan
     return {
         "scenario_name": str(ds.attrs.get("scenario_name", "")),
         "status": code,
@@ -643,6 +656,7 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
         "micro_acceleration_peak_frequency_hz": peak_frequency,
         "micro_acceleration_peak_amplitude_m_per_s2": peak_amplitude,
         "control_impulse_n_m_s": float(impulse[np.isfinite(impulse)][-1]) if np.isfinite(impulse).any() else math.nan,
+        "max_length_over_radius": max_ratio,
         "wall_time_s": float(ds.attrs.get("wall_time_s", math.nan)),
     }
 
@@ -670,5 +684,8 @@ def format_summary(result_summary: Mapping[str, Any]) -> str:
         f"RMS {s['rms_sensed_acceleration_m_per_s2']:.4g} m/s^2, spectral peak "
         f"{s['micro_acceleration_peak_amplitude_m_per_s2']:.3g} m/s^2 at {s['micro_acceleration_peak_frequency_hz']:.4g} Hz",
         f"control impulse   {s['control_impulse_n_m_s']:.4g} N m s",
+        f"max l/r           {s['max_length_over_radius']:.3g} (the relative size of the neglected "
+        f"third-order gravity)"
+        + (" -- beyond the model's range" if s["max_length_over_radius"] > MODEL_RANGE_LENGTH_OVER_RADIUS else ""),
     ]
     return "\n".join(lines)
