@@ -342,9 +342,9 @@ def info_lines() -> list[str]:
     lines.append("attitude control: " + "; ".join(controllers))
     lines.append(f"engines: heyoka, scipy (default {SolverSettings.engine})")
     try:
-        from tethersim.integrate import cache_directory
+        from tethersim.integrate import cache_directory, cache_limit
 
-        cache = str(cache_directory())
+        cache = f"{cache_directory()} (kept under {cache_limit() / 2**20:.4g} MiB, least recently used first out)"
     except Exception as exc:  # noqa: BLE001 - info must print what it can
         cache = f"unknown ({type(exc).__name__}: {_one_line(str(exc))})"
     lines.append(f"compile cache: {cache}")

@@ -108,6 +108,68 @@ def test_entries_compiled_from_other_sources_are_removed(demo_problem, tmp_path,
     assert not stale.exists()
 
 
+def _current_entry(folder: Path, name: str, size: int, age: float) -> Path:
+    """A cache entry of the current sources, ``size`` bytes, last used ``age`` seconds ago."""
+    import os
+    import time
+
+    from tethersim.integrate.engines import _source_fingerprint
+
+    entry = folder / f"heyoka-{_source_fingerprint()}-{name}.pickle"
+    entry.write_bytes(b"x" * size)
+    os.utime(entry, (time.time() - age, time.time() - age))
+    return entry
+
+
+@pytest.fixture
+def crowded_cache(demo_problem, tmp_path, monkeypatch):
+    """Three old entries of 1 MiB each and a limit of 2 MiB; then a run compiles its own."""
+    monkeypatch.setenv("TETHERSIM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("TETHERSIM_CACHE_MAX_MB", "2")
+    monkeypatch.setattr(HeyokaEngine, "_memory", {})
+    old = {age: _current_entry(tmp_path, f"old{age}", 2**20, age) for age in (300.0, 200.0, 100.0)}
+    run(replace(demo_problem, duration=600.0))
+    written = [p for p in tmp_path.glob("heyoka-*.pickle") if p not in old.values()]
+    return old, written
+
+
+def test_the_cache_is_kept_under_its_limit(crowded_cache, tmp_path) -> None:
+    assert sum(p.stat().st_size for p in tmp_path.glob("heyoka-*.pickle")) <= 2 * 2**20
+
+
+def test_the_least_recently_used_entries_go_first(crowded_cache) -> None:
+    old, _ = crowded_cache
+    assert [age for age, entry in old.items() if entry.exists()] == [100.0]
+
+
+def test_the_entry_just_written_is_kept(crowded_cache) -> None:
+    _, written = crowded_cache
+    assert len(written) == 1
+
+
+def test_a_disk_hit_renews_the_entry(demo_problem, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("TETHERSIM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(HeyokaEngine, "_memory", {})
+    short = replace(demo_problem, duration=600.0)
+    run(short)
+    (entry,) = tmp_path.glob("heyoka-*.pickle")
+    import os
+
+    os.utime(entry, (1.0, 1.0))
+    monkeypatch.setattr(HeyokaEngine, "_memory", {})
+    run(short)
+    assert entry.stat().st_mtime > 1.0
+
+
+@pytest.mark.parametrize("text", ["abc", "-1", "nan"])
+def test_a_bad_cache_limit_is_refused_with_its_value(monkeypatch, text: str) -> None:
+    from tethersim.integrate import cache_limit
+
+    monkeypatch.setenv("TETHERSIM_CACHE_MAX_MB", text)
+    with pytest.raises(ValueError, match=f"TETHERSIM_CACHE_MAX_MB = '{text}': expected a size in MiB, at least 0"):
+        cache_limit()
+
+
 # -- runtime constants: subexpressions of parameters alone are computed in Python ---------------
 
 

@@ -1,6 +1,6 @@
 """Integration: problems, the two engines and the run driver (plain floats, SI units)."""
 
-from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, cache_directory
+from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, cache_directory, cache_limit
 from tethersim.integrate.problem import (
     CircularOrbit,
     EllipticOrbit,
@@ -33,5 +33,6 @@ __all__ = [
     "SolverSettings",
     "Trajectory",
     "cache_directory",
+    "cache_limit",
     "run",
 ]

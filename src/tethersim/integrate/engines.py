@@ -29,7 +29,7 @@ import numpy as np
 
 from tethersim.integrate.system import PhaseSystem
 
-__all__ = ["HeyokaEngine", "ScipyEngine", "SegmentResult", "cache_directory"]
+__all__ = ["DEFAULT_CACHE_LIMIT_MB", "HeyokaEngine", "ScipyEngine", "SegmentResult", "cache_directory", "cache_limit"]
 
 
 @dataclass
@@ -87,12 +87,48 @@ def _source_fingerprint() -> str:
     return digest.hexdigest()[:16]
 
 
-def _remove_stale_entries(folder: Path) -> None:
-    """Delete cached integrators compiled from other sources (another tethersim or heyoka)."""
+#: Size the on-disk cache is kept under unless ``$TETHERSIM_CACHE_MAX_MB`` says otherwise [MiB]
+#: (an entry is 0.5-1 MiB; the speed benchmark's tolerance scan writes 64).
+DEFAULT_CACHE_LIMIT_MB = 512
+
+
+def cache_limit() -> int:
+    """Bytes the on-disk cache is kept under: ``$TETHERSIM_CACHE_MAX_MB`` MiB, else
+    :data:`DEFAULT_CACHE_LIMIT_MB`; the least recently used entries are deleted first."""
+    text = os.environ.get("TETHERSIM_CACHE_MAX_MB")
+    if text is None or not text.strip():
+        return DEFAULT_CACHE_LIMIT_MB * 2**20
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"TETHERSIM_CACHE_MAX_MB = {text!r}: expected a size in MiB, at least 0")
+    return int(value * 2**20)
+
+
+def _prune_cache(folder: Path, keep: Path, limit: int) -> None:
+    """Delete cached integrators compiled from other sources (another tethersim or heyoka),
+    then the least recently used ones (oldest modification time; a disk hit renews it) until
+    the folder holds at most ``limit`` bytes, never ``keep`` (the entry just written)."""
     current = f"heyoka-{_source_fingerprint()}-"
+    entries = []
     for entry in folder.glob("heyoka-*.pickle"):
         if not entry.name.startswith(current):
             entry.unlink(missing_ok=True)
+            continue
+        try:
+            status = entry.stat()
+        except OSError:
+            continue
+        entries.append((status.st_mtime, status.st_size, entry))
+    total = sum(size for _, size, _ in entries)
+    for _, size, entry in sorted(entries):
+        if total <= limit:
+            break
+        if entry != keep:
+            entry.unlink(missing_ok=True)
+            total -= size
 
 
 class _Constant:
@@ -501,11 +537,14 @@ class HeyokaEngine:
         if compiled is not None:
             return compiled
         path = cache_directory() / f"heyoka-{_source_fingerprint()}-{key}.pickle"
+        limit = cache_limit()
         if path.exists():
             try:
                 compiled = pickle.loads(path.read_bytes())
                 if not isinstance(compiled, _Compiled):
                     compiled = None
+                else:
+                    os.utime(path)  # recently used: the last to be pruned
             except Exception:  # a corrupt or incompatible cache entry is rebuilt
                 compiled = None
         if compiled is None:
@@ -515,7 +554,7 @@ class HeyokaEngine:
                 tmp = path.with_suffix(f".{os.getpid()}.tmp")
                 tmp.write_bytes(pickle.dumps(compiled))
                 tmp.replace(path)
-                _remove_stale_entries(path.parent)
+                _prune_cache(path.parent, path, limit)
             except OSError:
                 pass  # caching is an optimisation; a read-only home is not an error
         self._memory[key] = compiled
