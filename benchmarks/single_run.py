@@ -27,8 +27,10 @@ order give the same steps.)
 Two checks of the reference are printed: the script at ``rtol = 1e-12`` and heyoka at 1e-16,
 both against it; the second also shows that both sides integrate the same problem.
 
-Times are warm medians of repeated runs, interleaved so that a slow spell of a shared machine
-hits both sides; the result is a ratio measured in this process. The cold start (a fresh
+Times are warm medians of repeated runs, interleaved in rounds (one script run, then six heyoka
+runs); the ratio is the median over the rounds of each round's script time over the median
+heyoka time of the same round, so that a slow spell of a shared machine that spans a round
+hits both sides of its ratio. It is measured in this process. The cold start (a fresh
 interpreter, compile cache on disk warm) is measured in a subprocess.
 
 Run from the repository root::
@@ -290,6 +292,7 @@ class Case:
     scipy_time: float
     heyoka_time: float
     best_ratio: float
+    paired_ratio: float
     heyoka_engine_time: float
     heyoka_steps: int
     scipy_rhs: int
@@ -304,8 +307,9 @@ class Case:
 
     @property
     def ratio(self) -> float:
-        """Median script time over median heyoka time."""
-        return self.scipy_time / self.heyoka_time
+        """The median over the timing rounds of the round's script time over the median heyoka
+        time of the same round (a slow spell of the machine that spans a round cancels)."""
+        return self.paired_ratio
 
 
 def benchmark_case(name: str, problem: Problem, rtol: float, rounds: int, heyoka_per_round: int) -> Case:
@@ -346,8 +350,10 @@ def benchmark_case(name: str, problem: Problem, rtol: float, rounds: int, heyoka
 
     heyoka_times, scipy_times = interleaved_times(heyoka_run, lambda: scipy_script(problem, rtol),
                                                   rounds, heyoka_per_round)
+    paired = [script_time / statistics.median(heyoka_times[i * heyoka_per_round:(i + 1) * heyoka_per_round])
+              for i, script_time in enumerate(scipy_times)]
     return Case(name, scipy_error, tolerance, scan[tolerance], statistics.median(scipy_times),
-                statistics.median(heyoka_times), min(scipy_times) / min(heyoka_times),
+                statistics.median(heyoka_times), min(scipy_times) / min(heyoka_times), statistics.median(paired),
                 statistics.median(engine_times), trajectory.n_steps, script.n_rhs, scan, script_check,
                 heyoka_check)
 
@@ -358,7 +364,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="smoke run: fewer repeats")
     parser.add_argument("--rtol", type=float, default=1e-10, help="rtol of the scipy script (default 1e-10)")
     args = parser.parse_args(argv)
-    rounds, per_round, cold_repeats = (1, 5, 1) if args.quick else (5, 6, 3)
+    rounds, per_round, cold_repeats = (1, 5, 1) if args.quick else (9, 6, 3)
 
     cases = [benchmark_case(name, problem, args.rtol, rounds, per_round)
              for name, problem in reference_problems().items()]
@@ -386,8 +392,8 @@ def main(argv: list[str] | None = None) -> None:
         print("* heyoka did not reach the script's error at any tolerance of the scan: the ratio compares "
               "a less accurate heyoka run and overstates its speed")
     print("heyoka [ms]: one call of tethersim.integrate.run; engine [ms]: its integration part (Trajectory.wall_time)")
-    print(f"timing: medians of {rounds * per_round} heyoka runs and {rounds} scipy runs, interleaved, after a warm-up; "
-          "(min): ratio of the fastest runs")
+    print(f"timing: {rounds} rounds of one scipy run and {per_round} heyoka runs, after a warm-up; times are medians; "
+          "ratio: median over the rounds of scipy / heyoka within the round; (min): ratio of the fastest runs")
     print()
     verdict = "within" if cold["first_result"] <= COLD_START_GOAL else "NOT within"
     print(f"cold start (fresh interpreter, disk cache warm, median of {cold_repeats}): first result of "
