@@ -66,7 +66,7 @@ from scipy.integrate import solve_ivp
 from tethersim.integrate import EllipticOrbit, Problem, SolverSettings, Trajectory, run
 from tethersim.model import equations
 from tethersim.model.parameters import CENTRAL_BODIES
-from tethersim.scenario import Scenario
+from tethersim.io.scenario import Scenario
 
 REPO = Path(__file__).resolve().parent.parent
 DEMO = REPO / "examples" / "demo.toml"

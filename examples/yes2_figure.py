@@ -33,7 +33,7 @@ from matplotlib.figure import Figure
 from tethersim import Scenario
 from tethersim.integrate import Problem, Trajectory, run
 from tethersim.model import derived_outputs
-from tethersim.results import atomic_output
+from tethersim.io.files import atomic_output
 
 __all__ = ["FLOWN", "SCENARIO", "Yes2Profile", "libration_amplitude", "measure_profile", "profile_figure",
            "write_figure"]

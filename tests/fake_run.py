@@ -162,12 +162,15 @@ def fake_derived(problem: Problem, trajectory: Trajectory) -> dict[str, np.ndarr
 
 
 def fake_dataset(status: RunStatus = RunStatus.COMPLETED):
-    """The fake run as a Dataset."""
-    from tethersim.results import to_dataset
+    """The fake run as a Dataset, with its summary attached as :func:`tethersim.simulate` does."""
+    import json
+
+    from tethersim.io.dataset import to_dataset
+    from tethersim.report.summaries import summary
 
     problem = fake_problem()
     trajectory = fake_trajectory(problem, status)
-    return to_dataset(
+    ds = to_dataset(
         trajectory,
         problem,
         scenario_text='name = "fake"\n# a hand-made scenario text\n',
@@ -175,3 +178,5 @@ def fake_dataset(status: RunStatus = RunStatus.COMPLETED):
         scenario_name="fake",
         derived=fake_derived(problem, trajectory),
     )
+    ds.attrs["summary"] = json.dumps(summary(ds))
+    return ds

@@ -14,7 +14,7 @@ import tethersim.simulation
 from fake_run import SMALL_SCENARIO, fake_dataset
 from tethersim import cli
 from tethersim.integrate.problem import RunStatus
-from tethersim.results import read_result
+from tethersim.io.files import read_result
 
 runner = CliRunner()
 
@@ -32,7 +32,7 @@ DEMO = REPO / "examples" / "demo.toml"
 
 
 def _scenario_module():
-    return pytest.importorskip("tethersim.scenario", reason="tethersim.scenario is not written yet")
+    return pytest.importorskip("tethersim.io.scenario", reason="tethersim.io.scenario is not written yet")
 
 
 @pytest.fixture
@@ -223,7 +223,7 @@ def test_progress_bar_only_after_the_delay():
 # --- plot and info ----------------------------------------------------------------------
 
 def test_plot_writes_the_figures(tmp_path):
-    from tethersim.results import write_netcdf
+    from tethersim.io.files import write_netcdf
 
     path = write_netcdf(fake_dataset(), tmp_path / "run.nc")
     result = runner.invoke(cli.app, ["plot", str(path), "-o", str(tmp_path / "figures")])
@@ -233,7 +233,7 @@ def test_plot_writes_the_figures(tmp_path):
 
 
 def test_compare_writes_one_figure_of_several_results(tmp_path):
-    from tethersim.results import write_netcdf
+    from tethersim.io.files import write_netcdf
 
     first = write_netcdf(fake_dataset(), tmp_path / "a.nc")
     second = write_netcdf(fake_dataset(), tmp_path / "b.nc")
@@ -244,7 +244,7 @@ def test_compare_writes_one_figure_of_several_results(tmp_path):
 
 
 def test_compare_of_a_missing_variable_exits_2_in_one_line(tmp_path):
-    from tethersim.results import write_netcdf
+    from tethersim.io.files import write_netcdf
 
     first = write_netcdf(fake_dataset(), tmp_path / "a.nc")
     result = runner.invoke(cli.app, ["compare", str(first), "-v", "nothing", "-o", str(tmp_path / "c.png")])

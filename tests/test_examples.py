@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from tethersim.results import summary
-from tethersim.scenario import Scenario
+from tethersim.report.summaries import summary
+from tethersim.io.scenario import Scenario
 from tethersim.simulation import simulate
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -26,8 +26,9 @@ from typer.testing import CliRunner
 
 from tethersim import cli
 from tethersim.integrate import RunStatus, run
-from tethersim.results import events_of, read_result
-from tethersim.scenario import Scenario
+from tethersim.io.dataset import events_of
+from tethersim.io.files import read_result
+from tethersim.io.scenario import Scenario
 from tethersim.simulation import simulate
 
 REPO = Path(__file__).resolve().parents[1]

@@ -25,7 +25,7 @@ from tethersim.control.tension import LinearFeedback, UniformDeployment
 from tethersim.integrate import EllipticOrbit, InitialTetherState, run
 from tethersim.model import _generated as gen
 from tethersim.model import equations
-from tethersim.scenario import Scenario
+from tethersim.io.scenario import Scenario
 from tethersim.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -25,7 +25,7 @@ __all__ = ["Scenario", "ScenarioError", "__version__", "simulate"]
 
 def __getattr__(name: str) -> Any:
     if name in ("Scenario", "ScenarioError"):
-        from tethersim import scenario
+        from tethersim.io import scenario
 
         return getattr(scenario, name)
     if name == "simulate":

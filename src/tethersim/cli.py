@@ -25,6 +25,7 @@ renamed into place, so an existing file is never replaced by a partial one.
 from __future__ import annotations
 
 import enum
+import json
 import platform
 import sys
 import time
@@ -88,7 +89,7 @@ def _debug_requested(ctx: typer.Context, debug: bool) -> bool:
 
 def _scenario_error_type() -> type[BaseException] | None:
     try:
-        from tethersim.scenario import ScenarioError
+        from tethersim.io.scenario import ScenarioError
     except ImportError:
         return None
     return ScenarioError
@@ -97,8 +98,8 @@ def _scenario_error_type() -> type[BaseException] | None:
 def _bad_input_types() -> tuple[type[BaseException], ...]:
     from tethersim.control.tension import LawError
     from tethersim.integrate.problem import ProblemError
+    from tethersim.io.files import ResultFileError
     from tethersim.model.parameters import ParameterError
-    from tethersim.results import ResultFileError
 
     return (InputError, ProblemError, ParameterError, LawError, ResultFileError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
 
@@ -149,7 +150,7 @@ def _load_scenario(path: Path) -> Any:
     """The scenario of ``path``, checked down to the Problem (raises ScenarioError and kin)."""
     if not path.is_file():
         raise InputError(f"scenario file not found: {path}")
-    from tethersim.scenario import Scenario
+    from tethersim.io.scenario import Scenario
 
     scenario = Scenario.from_toml(path)
     scenario.to_problem()
@@ -219,7 +220,9 @@ def run(
         _check_output(output, scenario, "output")
         if csv is not None:
             _check_output(csv, scenario, "CSV output")
-        from tethersim.results import format_summary, summary, write_csv, write_netcdf
+        from tethersim.io.files import write_csv, write_netcdf
+        from tethersim.io.mission_dataset import is_return
+        from tethersim.report.summaries import format_mission_summary, format_summary
         from tethersim.simulation import simulate
 
         bar = _ProgressBar(enabled=sys.stdout.isatty())
@@ -230,18 +233,16 @@ def run(
         written = [write_netcdf(ds, output)]
         if csv is not None:
             written.append(write_csv(ds, csv))
-            if "capsule_time" in ds.dims:  # a return: the capsule's flight beside the deployment
+            if is_return(ds) and "capsule_time" in ds.dims:  # the capsule's flight beside the deployment
                 written.append(write_csv(ds, csv.with_name(f"{csv.stem}_capsule{csv.suffix}"), "capsule_time"))
         if plots is not None:
-            from tethersim.plotting import plot_result
+            from tethersim.plot import plot_result
 
             written.extend(plot_result(ds, plots))
-        result = summary(ds)
+        result = json.loads(ds.attrs["summary"])
         typer.echo(format_summary(result))
-        if "mission_status" in ds.attrs:  # a return: the release, the capsule's flight and its landing
-            from tethersim.mission import format_mission_summary, mission_summary
-
-            typer.echo(format_mission_summary(mission_summary(ds)))
+        if is_return(ds):  # the release, the capsule's flight and its landing
+            typer.echo(format_mission_summary(json.loads(ds.attrs["mission_summary"])))
         if ds.attrs.get("engine_note"):
             typer.echo(f"note: {ds.attrs['engine_note']}")
         for path in written:
@@ -252,7 +253,7 @@ def run(
                 f"(the result is in {output})"
             )
             raise typer.Exit(EXIT_RUN_FAILED)
-        if ds.attrs.get("mission_status", "landed") != "landed":
+        if is_return(ds) and ds.attrs["mission_status"] != "landed":
             _echo_error(f"the capsule did not land: {ds.attrs.get('mission_status_message')} (the result is in {output})")
             raise typer.Exit(EXIT_NOT_LANDED)
 
@@ -278,8 +279,8 @@ def plot(
 ) -> None:
     """Write the figures of a result file."""
     with _reported_errors(_debug_requested(ctx, debug)):
-        from tethersim.plotting import plot_result
-        from tethersim.results import read_result
+        from tethersim.io.files import read_result
+        from tethersim.plot import plot_result
 
         for path in plot_result(read_result(result), out_dir):
             typer.echo(f"wrote {path}")
@@ -296,8 +297,8 @@ def compare(
 ) -> None:
     """Plot variables of several results on common axes (labels: the scenario names)."""
     with _reported_errors(_debug_requested(ctx, debug)):
-        from tethersim.plotting import write_comparison
-        from tethersim.results import read_result
+        from tethersim.io.files import read_result
+        from tethersim.plot.comparison import write_comparison
 
         datasets = [read_result(path) for path in results]
         labels = [str(ds.attrs.get("scenario_name", path.stem)) for ds, path in zip(datasets, results)]
@@ -317,7 +318,7 @@ def _distribution_version(name: str) -> str:
 
 def info_lines() -> list[str]:
     """What ``tethersim info`` prints: versions, formulations, laws, engines, cache folder."""
-    from tethersim.results import tethersim_version
+    from tethersim.io.dataset import tethersim_version
 
     lines = [f"tethersim {tethersim_version()}", f"python {platform.python_version()} ({sys.executable})"]
     packages = ["heyoka", "numpy", "scipy", "xarray", "h5netcdf", "h5py", "matplotlib", "pydantic", "pint", "typer"]

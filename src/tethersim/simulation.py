@@ -1,10 +1,17 @@
 """One call from a scenario to a result: :func:`simulate`.
 
-``simulate`` accepts a :class:`~tethersim.scenario.Scenario`, the path of a scenario file
-(TOML) or a ready :class:`~tethersim.integrate.problem.Problem`; builds the problem,
-integrates it with :func:`tethersim.integrate.run`, computes the derived outputs with
-:func:`tethersim.model.derived_outputs` and returns the self-describing Dataset of
-:func:`tethersim.results.to_dataset`.
+The pipeline calls downward only, each step on the output of the one before:
+
+1. a scenario file becomes a :class:`~tethersim.io.scenario.Scenario` (read and validated,
+   nothing integrated) and then a :class:`~tethersim.integrate.problem.Problem`;
+2. :func:`tethersim.integrate.run` integrates it into a
+   :class:`~tethersim.integrate.problem.Trajectory` (nominal programmes are resolved there,
+   when the run starts);
+3. for a return, :func:`tethersim.mission.chain.fly_return` flies the capsule from the
+   trajectory's release state, on plain floats;
+4. the derived outputs are computed once and :func:`tethersim.io.dataset.to_dataset` (with
+   :func:`tethersim.io.mission_dataset.add_return`) makes the Dataset;
+5. the summary (:mod:`tethersim.report.summaries`) is computed once, from the Dataset.
 
 Example
 -------
@@ -20,27 +27,65 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
 import os
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-import numpy as np
+import xarray as xr
 
 from tethersim.control.tension import CallableTension, TensionLaw
+from tethersim.integrate import run
 from tethersim.integrate.problem import Problem
+from tethersim.io.dataset import to_dataset
+from tethersim.io.mission_dataset import add_return
+from tethersim.io.scenario import Scenario
+from tethersim.mission.chain import fly_return, not_released_message
+from tethersim.mission.settings import ReturnSettings
+from tethersim.model import OUTPUT_METADATA, derived_outputs
+from tethersim.model.microacceleration import (
+    MICROACCELERATION_METADATA,
+    sensed_acceleration,
+    trajectory_accelerations,
+)
+from tethersim.report.spectra import add_micro_acceleration_spectra
+from tethersim.report.summaries import mission_summary, summary
 
-if TYPE_CHECKING:
-    import xarray as xr
-
-    from tethersim.scenario import Scenario
-
-__all__ = ["add_micro_acceleration_spectra", "simulate"]
+__all__ = ["ENGINES", "FALLBACK_ENGINE", "as_scenario", "simulate"]
 
 #: Engine that runs laws the compiled engine cannot (Python callables).
 FALLBACK_ENGINE = "scipy"
 
 ENGINES = ("heyoka", "scipy")
+
+#: Metadata of every derived output a run adds to its Dataset.
+_DERIVED_METADATA = {**OUTPUT_METADATA, **MICROACCELERATION_METADATA}
+
+
+def as_scenario(scenario: Scenario | str | os.PathLike[str]) -> Scenario:
+    """A scenario object, read and validated from its file when given a path (nothing is integrated).
+
+    Raises
+    ------
+    tethersim.io.scenario.ScenarioError
+        If the file is missing or invalid.
+    """
+    if isinstance(scenario, Scenario):
+        return scenario
+    return Scenario.from_toml(Path(scenario))
+
+
+@dataclass(frozen=True)
+class _Inputs:
+    """What a run is built from: the problem, where it came from, and the return's settings."""
+
+    problem: Problem
+    text: str
+    sha256: str
+    name: str
+    accelerometer_point: tuple[float, float]
+    return_settings: ReturnSettings | None
 
 
 def _problem_note(problem: Problem) -> str:
@@ -51,17 +96,19 @@ def _problem_note(problem: Problem) -> str:
     )
 
 
-def _scenario_inputs(scenario: Scenario | Problem | str | os.PathLike[str]
-                     ) -> tuple[Problem, str, str, str, tuple[float, float]]:
-    """Problem, scenario text, its SHA-256, the scenario name and the accelerometer point [m]."""
+def _inputs(scenario: Scenario | Problem | str | os.PathLike[str]) -> _Inputs:
     if isinstance(scenario, Problem):
         text = _problem_note(scenario)
-        return scenario, text, hashlib.sha256(text.encode("utf-8")).hexdigest(), "python_problem", (0.0, 0.0)
-    if isinstance(scenario, (str, os.PathLike)):
-        from tethersim.scenario import Scenario
-
-        scenario = Scenario.from_toml(Path(scenario))
-    return scenario.to_problem(), scenario.text, scenario.sha256, scenario.name, scenario.accelerometer_point()
+        return _Inputs(scenario, text, hashlib.sha256(text.encode("utf-8")).hexdigest(), "python_problem",
+                       (0.0, 0.0), None)
+    loaded = as_scenario(scenario)
+    settings = None
+    if loaded.release is not None:
+        if loaded.capsule is None:
+            raise ValueError(f"scenario {loaded.name!r}: a return needs the [release] and [capsule] tables")
+        settings = loaded.capsule.build()
+    return _Inputs(loaded.to_problem(), loaded.text, loaded.sha256, loaded.name, loaded.accelerometer_point(),
+                   settings)
 
 
 def _as_law(law: TensionLaw | Callable[[float, Sequence[float]], float]) -> TensionLaw:
@@ -96,33 +143,6 @@ def _with_engine(problem: Problem, engine: str | None) -> tuple[Problem, str]:
     return problem, "; ".join(notes)
 
 
-def add_micro_acceleration_spectra(ds: xr.Dataset) -> None:
-    """Add the amplitude spectra of the sensed acceleration's body-axis components to a result.
-
-    ``x_sensor_body_spectrum`` and ``y_sensor_body_spectrum`` [m s-2] on the dimension
-    ``frequency`` [Hz]: the amplitude of the sinusoid at each frequency
-    (:func:`tethersim.analysis.spectrum`, flat-top window, mean removed), of the samples
-    linearly resampled on the output step (the instants of events make the samples uneven).
-    The summary attribute is recomputed so that it holds the spectral peak. Nothing is added
-    to a result of fewer than 16 samples.
-    """
-    import json
-
-    from tethersim.analysis import spectrum
-    from tethersim.results import summary
-
-    time = np.asarray(ds["time"].values, dtype=float)
-    if time.size < 16 or "x_sensor_body" not in ds:
-        return
-    step = float(ds.attrs.get("output_step_s", np.median(np.diff(time))))
-    for name in ("x_sensor_body", "y_sensor_body"):
-        frequency, amplitude = spectrum(time, np.asarray(ds[name].values, dtype=float), uneven="resample", step=step)
-        ds.coords["frequency"] = ("frequency", frequency, {"units": "Hz", "long_name": "frequency of the spectra"})
-        ds[f"{name}_spectrum"] = ("frequency", amplitude, {
-            "units": "m s-2", "long_name": f"amplitude spectrum of {ds[name].attrs.get('long_name', name)}"})
-    ds.attrs["summary"] = json.dumps(summary(ds))
-
-
 def simulate(
     scenario: Scenario | Problem | str | os.PathLike[str],
     *,
@@ -139,6 +159,8 @@ def simulate(
     scenario : Scenario, Problem, str or path-like
         What to run: a scenario object, the path of a scenario file (TOML), or a Problem
         built in Python (its scenario text is then a short note with the problem's repr).
+        A scenario with ``[release]`` and ``[capsule]`` is a return: the capsule is flown
+        from the release to the ground and its flight added to the result.
     law : TensionLaw or callable, optional
         Replaces the scenario's tension law (before any switch at the target length). A
         callable ``f(t, state) -> P`` takes the time [s] and the integrated state in SI
@@ -146,7 +168,7 @@ def simulate(
         the ten-element state) and returns the tension [N]. A callable runs on the scipy
         engine, one Python call per right-hand-side evaluation (much slower); the
         attribute ``engine_note`` of the result says so. The override is recorded in the
-        attribute ``law_override``.
+        attribute ``law_override``. Not allowed with phases or for a return.
     engine : {"heyoka", "scipy"}, optional
         Replaces the scenario's engine.
     progress : callable, optional
@@ -158,51 +180,37 @@ def simulate(
         and ``accelerometer_y_body_m``.
     spectra : bool, optional
         Also add the amplitude spectra of the micro-accelerations
-        (:func:`add_micro_acceleration_spectra`; ``tethersim run`` does). Off by default
-        because it imports ``scipy.signal``, which costs 0.3-0.7 s in a fresh process, more
-        than the run of a typical scenario.
+        (:func:`tethersim.report.spectra.add_micro_acceleration_spectra`; ``tethersim run``
+        does). Off by default because it imports ``scipy.signal``, which costs 0.3-0.7 s in a
+        fresh process, more than the run of a typical scenario.
 
     Returns
     -------
     xarray.Dataset
-        See :func:`tethersim.results.to_dataset`. Its ``status`` attribute says how the run
-        ended; a run that ended early still returns its samples.
+        See :func:`tethersim.io.dataset.to_dataset` and, for a return,
+        :func:`tethersim.io.mission_dataset.add_return`. Its ``status`` attribute says how the
+        run ended (a run that ended early still returns its samples), ``summary`` holds the
+        run summary as JSON and, for a return, ``mission_status`` and ``mission_summary``
+        how the mission ended.
 
     Raises
     ------
-    tethersim.scenario.ScenarioError
+    tethersim.io.scenario.ScenarioError
         If the scenario file is invalid.
     tethersim.integrate.problem.ProblemError
         If the overridden law is inconsistent with the problem (for example a length
-        programme whose initial rate differs from the initial length rate).
+        programme whose initial rate differs from the initial length rate), or a nominal
+        programme has nothing to track.
     """
-    from tethersim.integrate import run  # type: ignore[attr-defined]
-    from tethersim.model import derived_outputs  # type: ignore[attr-defined]
-    from tethersim.results import to_dataset
-
-    from tethersim.model import OUTPUT_METADATA  # type: ignore[attr-defined]
-    from tethersim.model.microacceleration import (
-        MICROACCELERATION_METADATA,
-        sensed_acceleration,
-        trajectory_accelerations,
-    )
-
-    if isinstance(scenario, (str, os.PathLike)):
-        from tethersim.scenario import Scenario
-
-        scenario = Scenario.from_toml(Path(scenario))
-    if not isinstance(scenario, Problem) and scenario.release is not None:  # a return (tethersim.mission)
-        from tethersim.mission import simulate_return
-
-        ds = simulate_return(scenario, law=law, engine=engine, progress=progress, accelerometer_body=accelerometer_body)
-        if spectra:
-            add_micro_acceleration_spectra(ds)
-        return ds
-    problem, text, sha256, name, point = _scenario_inputs(scenario)
+    inputs = _inputs(scenario)
+    problem = inputs.problem
+    point = inputs.accelerometer_point
     if accelerometer_body is not None:
         point = (float(accelerometer_body[0]), float(accelerometer_body[1]))
     law_override = ""
     if law is not None:
+        if inputs.return_settings is not None:
+            raise ValueError("law: a return scenario cannot replace its deployment law; change its [[phases]]")
         if problem.phases:
             raise ValueError("law: the scenario chains phases; a single law cannot replace them "
                              "(change the phases of the Problem instead)")
@@ -212,17 +220,26 @@ def simulate(
     problem, engine_note = _with_engine(problem, engine)
 
     trajectory = run(problem, progress=progress)
+    flown = None
+    if inputs.return_settings is not None:
+        flown = fly_return(trajectory, problem, inputs.return_settings)
+
     derived = derived_outputs(problem.formulation, problem.orbit.kind, trajectory.state, problem.params,
                               trajectory.tension)
     accelerations = trajectory_accelerations(trajectory.state, problem.params, trajectory.tension,
                                              problem.formulation, problem.orbit.kind, trajectory.control_torque)
     derived.update(sensed_acceleration(trajectory.state, accelerations, problem.params, trajectory.tension, point))
-    ds = to_dataset(trajectory, problem, scenario_text=text, scenario_sha256=sha256, scenario_name=name,
-                    derived=derived, derived_metadata={**OUTPUT_METADATA, **MICROACCELERATION_METADATA},
+    ds = to_dataset(trajectory, problem, scenario_text=inputs.text, scenario_sha256=inputs.sha256,
+                    scenario_name=inputs.name, derived=derived, derived_metadata=_DERIVED_METADATA,
                     engine_note=engine_note)
     ds.attrs["accelerometer_x_body_m"], ds.attrs["accelerometer_y_body_m"] = point
-    if spectra:
-        add_micro_acceleration_spectra(ds)
     if law_override:
         ds.attrs["law_override"] = law_override
+    if spectra:
+        add_micro_acceleration_spectra(ds)
+    if inputs.return_settings is not None:
+        ds = add_return(ds, problem, inputs.return_settings, flown,
+                        not_released_message(trajectory, problem) if flown is None else "")
+        ds.attrs["mission_summary"] = json.dumps(mission_summary(ds))
+    ds.attrs["summary"] = json.dumps(summary(ds))
     return ds

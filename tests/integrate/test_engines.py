@@ -13,7 +13,7 @@ import pytest
 from tethersim.integrate import HeyokaEngine, SolverSettings, cache_directory, run
 from tethersim.integrate.engines import _constants_function, _Constants
 from tethersim.integrate.problem import EllipticOrbit
-from tethersim.scenario import Scenario
+from tethersim.io.scenario import Scenario
 
 from conftest import EARTH
 

@@ -178,7 +178,7 @@ def limited_demo(request):
     located event after a few steps, so the limit must hold across two propagations."""
     from pathlib import Path
 
-    from tethersim.scenario import Scenario
+    from tethersim.io.scenario import Scenario
 
     demo = Scenario.from_toml(Path(__file__).resolve().parents[2] / "examples" / "demo.toml").to_problem()
     return request.param, run(replace(demo, solver=replace(demo.solver, max_steps=request.param)))

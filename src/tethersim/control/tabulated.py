@@ -692,3 +692,47 @@ def tabulated_law(history: History, interpolation: str, initial_rate: float | No
             raise HistoryError(f"initial_rate = {initial_rate!r} m/s: only a length history takes an initial rate")
         return TabulatedTension(history, interpolation)
     return TabulatedLength(history, initial_rate)
+
+
+@dataclass(frozen=True)
+class NominalTracking(TensionLaw):
+    """Track the run of a nominal law: a :class:`NominalProgramme` made when the run starts.
+
+    A phase with this law tracks, by feedback on the length and rate errors, the run of the
+    same problem with ``nominal`` in its place; that reference run is integrated when the
+    run starts (:func:`tethersim.integrate.nominal.resolve_nominal_programmes`), never when
+    a scenario is read or checked. The law itself is never integrated.
+
+    Parameters
+    ----------
+    nominal : TensionLaw
+        The nominal law whose run is tracked (not itself a nominal tracking).
+    k_l, k_v : float
+        Gains on the length and rate errors [1].
+    """
+
+    nominal: TensionLaw
+    k_l: float
+    k_v: float
+    name: ClassVar[str] = "nominal_programme"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.nominal, TensionLaw) or isinstance(self.nominal, NominalTracking):
+            raise LawError(f"{self.name}.nominal = {self.nominal!r}: expected a tension law other than a "
+                           "nominal programme")
+        for gain in ("k_l", "k_v"):
+            value = getattr(self, gain)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise LawError(f"{self.name}.{gain} = {value!r}: expected a finite real number")
+            object.__setattr__(self, gain, float(value))
+
+    def values(self) -> tuple[float, ...]:
+        return ()
+
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        return ()
+
+    def programme(self, nominal_run: Any) -> NominalProgramme:
+        """The tracking law of a nominal run's samples (a Trajectory of the tracked phase only)."""
+        return NominalProgramme.from_trajectory(nominal_run, self.k_l, self.k_v)

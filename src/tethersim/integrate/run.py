@@ -20,6 +20,7 @@ from tethersim.control.attitude import PDAttitudeControl
 from tethersim.control.deployer import momentum_flux
 from tethersim.control.tension import CallableTension
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
+from tethersim.integrate.nominal import resolve_nominal_programmes
 from tethersim.integrate.problem import Event, Phase, Problem, ProblemError, RunStatus, Trajectory
 from tethersim.integrate.system import DOMAIN_LIMITS, Modes, PhaseSystem, Scaling
 
@@ -516,8 +517,15 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
     -------
     Trajectory
         Samples on the output grid plus the instants of events, the status and the events.
+
+    Raises
+    ------
+    ProblemError
+        If a nominal programme has nothing to track
+        (:func:`tethersim.integrate.nominal.resolve_nominal_programmes`, which runs first).
     """
-    return _Driver(problem, progress).run()
+    resolved = resolve_nominal_programmes(problem, lambda nominal: _Driver(nominal, None).run())
+    return _Driver(resolved, progress).run()
 
 
 def _tether_state(problem: Problem) -> tuple[float, ...]:

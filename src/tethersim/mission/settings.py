@@ -1,0 +1,66 @@
+"""What a return mission needs besides the deployment: the capsule, the orbit plane, the epoch.
+
+A :class:`ReturnSettings` is built by the scenario layer from the ``[capsule]`` table and used
+by :mod:`tethersim.mission`. Plain SI floats, like the rest of :mod:`tethersim.mission`.
+
+The epoch is the start of the run (``t = 0`` of the deployment). The orbit plane is fixed in
+the Earth-centred inertial frame by its inclination and the right ascension of its ascending
+node; the along-track phase by the argument of latitude of the system centre of mass C at the
+epoch; the Earth's orientation by the Greenwich sidereal angle at the epoch. The release time
+counts from the epoch, so a later release also finds the Earth turned further.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from tethersim.mission.errors import CapsuleError, require_finite, require_positive
+from tethersim.mission.flight import FlightSettings
+from tethersim.mission.release import OrbitPlane
+
+__all__ = ["ReturnSettings"]
+
+
+@dataclass(frozen=True)
+class ReturnSettings:
+    """The capsule's flight settings and where the orbit lies at the epoch.
+
+    Attributes
+    ----------
+    flight : FlightSettings
+        Body, atmosphere, capsule (ballistic coefficient, nose radius, parachute), entry
+        interface, time limit and sample interval of the flight.
+    inclination : float
+        Inclination of the orbit plane [rad], in ``[0, pi]``.
+    raan : float
+        Right ascension of the ascending node at the epoch [rad].
+    argument_of_latitude_at_epoch : float
+        Argument of latitude of the system centre of mass at the epoch, ``t = 0`` [rad].
+    greenwich_angle_at_epoch : float
+        Greenwich sidereal angle at the epoch [rad].
+    sensitivity_step : float
+        Release-time error ``dt`` [s] of the landing sensitivity: the end body is also
+        released at ``t_rel - dt`` and ``t_rel + dt``.
+    """
+
+    flight: FlightSettings
+    inclination: float
+    raan: float
+    argument_of_latitude_at_epoch: float
+    greenwich_angle_at_epoch: float
+    sensitivity_step: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.flight, FlightSettings):
+            raise CapsuleError(f"flight = {self.flight!r}: expected a FlightSettings")
+        for name in ("inclination", "raan", "argument_of_latitude_at_epoch", "greenwich_angle_at_epoch"):
+            require_finite(name, getattr(self, name), "rad")
+        if not 0.0 <= self.inclination <= math.pi:
+            raise CapsuleError(f"inclination = {self.inclination!r} rad: must be in [0, pi]")
+        require_positive("sensitivity_step", self.sensitivity_step, "s")
+
+    def plane(self, theta_at_epoch: float) -> OrbitPlane:
+        """The orbit plane in which the model's ``theta = theta_at_epoch`` [rad] (its value at
+        ``t = 0``) has the argument of latitude :attr:`argument_of_latitude_at_epoch`."""
+        return OrbitPlane.from_epoch(self.inclination, self.raan, self.argument_of_latitude_at_epoch, theta_at_epoch)

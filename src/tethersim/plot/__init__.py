@@ -1,0 +1,63 @@
+"""Figures of results (matplotlib, Agg, no pyplot), one module per family.
+
+- :mod:`tethersim.plot.common`: the canvas, titles, event marks and atomic PNG files;
+- :mod:`tethersim.plot.deployment`: time histories, phase portraits, the orbital frame, the
+  spacecraft's response;
+- :mod:`tethersim.plot.comparison`: several results on common axes;
+- :mod:`tethersim.plot.mission`: a return's ground track, capsule flight and release.
+
+:func:`plot_result` writes the figures of one result as PNG files.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import xarray as xr
+
+from tethersim.io.mission_dataset import is_return
+from tethersim.plot.common import write_figure
+from tethersim.plot.deployment import (
+    CONTROL_VARIABLES,
+    ORBITAL_FRAME_VARIABLES,
+    control_figure,
+    orbital_frame_figure,
+    phase_portraits_figure,
+    time_histories_figure,
+)
+from tethersim.plot.mission import RETURN_FIGURES
+
+__all__ = ["plot_result"]
+
+
+def plot_result(ds: xr.Dataset, out_dir: str | os.PathLike[str], *, prefix: str = "") -> list[Path]:
+    """Write the figures of a result as PNG files into ``out_dir`` (created if needed).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of :func:`tethersim.simulation.simulate` or :func:`tethersim.results.read_result`.
+    out_dir : str or path-like
+        Folder of the figures.
+    prefix : str, optional
+        Put before each file name (to keep the figures of several runs in one folder).
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``time_histories.png``, ``phase_portraits.png`` and, when the result has the
+        orbital-frame positions, ``orbital_frame.png``, and when it has the control and
+        micro-acceleration variables, ``spacecraft_response.png``. Each file is written
+        atomically.
+    """
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    builders = [("time_histories", time_histories_figure), ("phase_portraits", phase_portraits_figure)]
+    if all(name in ds for name in ORBITAL_FRAME_VARIABLES):
+        builders.append(("orbital_frame", orbital_frame_figure))
+    if all(name in ds for name in CONTROL_VARIABLES):
+        builders.append(("spacecraft_response", control_figure))
+    if is_return(ds):
+        builders += RETURN_FIGURES
+    return [write_figure(build(ds), folder / f"{prefix}{stem}.png") for stem, build in builders]
