@@ -156,3 +156,39 @@ def test_rms_without_the_mean_is_the_standard_deviation() -> None:
 
 def test_rms_of_a_constant_is_its_absolute_value() -> None:
     assert rms(np.full(10, -3.0)) == 3.0
+
+
+# ---- the default amplitude spectrum without scipy.signal ---------------------------------------
+
+@pytest.mark.parametrize("n", [16, 17, 256, 1643])
+def test_the_flattop_window_is_scipys(n) -> None:
+    from scipy import signal
+
+    from tethersim.report.spectra import flattop_window
+
+    # The same cosine sum evaluated the same way: equal to a few ulps of the window's peak (1).
+    np.testing.assert_allclose(flattop_window(n), signal.get_window("flattop", n), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [16, 17, 1000, 1643])
+def test_the_default_amplitude_spectrum_is_scipys_periodogram(n) -> None:
+    from scipy import signal
+
+    samples = np.random.default_rng(n).normal(size=n)
+    time = 10.0 * np.arange(n)  # s
+    _, expected = signal.periodogram(samples, fs=0.1, window="flattop", scaling="spectrum")
+    _, amplitude = spectrum(time, samples)
+    # Both sum the same n products in a different order: round-off of order n eps relative.
+    np.testing.assert_allclose(amplitude, np.sqrt(2.0 * expected), rtol=1e-12, atol=1e-12 * amplitude.max())
+
+
+def test_the_default_amplitude_spectrum_does_not_import_scipy_signal() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np\n"
+            "from tethersim.report.spectra import spectrum\n"
+            "spectrum(np.arange(64.0), np.sin(np.arange(64.0)))\n"
+            "print('scipy.signal' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -27,6 +27,7 @@ Files are written and read by :mod:`tethersim.io.files`; the summary is
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from collections.abc import Mapping
@@ -93,6 +94,7 @@ TIME_ORBITS_METADATA = ("1", "time in periods of the reference orbit")
 _UNIT_TOKEN = re.compile(r"^([A-Za-z]+)\^?(?:\(?([+-]?\d+)\)?)?$")
 
 
+@functools.lru_cache(maxsize=512)
 def udunits(unit: str) -> str:
     """The unit string ``unit`` in UDUNITS syntax (``"kg m^2/s"`` -> ``"kg m2 s-1"``).
 
@@ -138,6 +140,7 @@ def _unit_suffix(unit: str) -> str:
     return suffix or "1"
 
 
+@functools.cache
 def tethersim_version() -> str:
     """Version of the installed tethersim distribution (``"unknown (not installed)"`` without one)."""
     try:
@@ -345,13 +348,12 @@ def to_dataset(
     l_dot = state[:, names.index("l_dot")]
     variables["exit_tension"] = (np.asarray(trajectory.tension, dtype=float) + 0.5 * problem.params.rho * l_dot**2,
                                  *TRAJECTORY_METADATA["exit_tension"])
-    modes = np.asarray(trajectory.tension_mode).astype(str)
-    unknown = set(np.unique(modes)) - set(TENSION_MODES)
+    modes, inverse = np.unique(np.asarray(trajectory.tension_mode).astype(str), return_inverse=True)
+    unknown = set(modes) - set(TENSION_MODES)
     if unknown:
         raise ValueError(f"trajectory.tension_mode: unknown modes {sorted(unknown)}; expected {TENSION_MODES}")
-    codes = {mode: code for code, mode in enumerate(TENSION_MODES)}
-    variables["tension_mode"] = (np.array([codes[mode] for mode in modes], dtype=np.int32),
-                                 *TRAJECTORY_METADATA["tension_mode"])
+    codes = np.array([TENSION_MODES.index(mode) for mode in modes], dtype=np.int32)
+    variables["tension_mode"] = (codes[inverse.reshape(-1)], *TRAJECTORY_METADATA["tension_mode"])
     for name in ("control_torque", "control_angular_impulse", "control_impulse", "control_work"):
         variables[name] = (np.asarray(getattr(trajectory, name), dtype=float), *TRAJECTORY_METADATA[name])
     for name, values in derived.items():

@@ -30,6 +30,8 @@ import tokenize
 
 import pint
 
+from tethersim.integrate.engines import cache_directory
+
 __all__ = ["DIMENSIONLESS", "UnitError", "unit_description", "registry", "to_si"]
 
 #: A number at the start of a quantity string: decimal or scientific notation, NaN or infinity
@@ -66,8 +68,16 @@ class UnitError(ValueError):
 
 @functools.cache
 def registry() -> pint.UnitRegistry:
-    """The unit registry of tethersim, created on first use (creating one takes ~0.1 s)."""
-    return pint.UnitRegistry()
+    """The unit registry of tethersim, created on first use.
+
+    Parsing pint's definitions takes 0.5-1 s; pint keeps the parsed definitions in
+    ``pint/`` of tethersim's cache folder (``tethersim info`` shows it), which brings a later
+    process's registry to about 0.05 s. A cache that cannot be used falls back to parsing.
+    """
+    try:
+        return pint.UnitRegistry(cache_folder=cache_directory() / "pint")
+    except Exception:  # noqa: BLE001 - any failure of the cache: parse the definitions instead
+        return pint.UnitRegistry()
 
 
 def unit_description(unit: str) -> str:

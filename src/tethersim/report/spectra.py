@@ -28,7 +28,8 @@ from typing import Literal
 import numpy as np
 import xarray as xr
 
-__all__ = ["add_micro_acceleration_spectra", "peak", "rms", "spectrum", "uniform_samples"]
+__all__ = ["FLATTOP_COEFFICIENTS", "add_micro_acceleration_spectra", "flattop_window", "peak", "rms", "spectrum",
+           "uniform_samples"]
 
 #: Relative tolerance on the sampling step, against the step [1] (round-off of accumulated times).
 STEP_RTOL = 1e-6  # [1]
@@ -156,9 +157,14 @@ def spectrum(time: np.ndarray, values: np.ndarray, *,
     if method == "periodogram":
         if segment_length is not None:
             raise ValueError("segment_length is only used with method='welch'")
-        from scipy import signal  # imported here: scipy.signal takes ~0.3 s to import
+        if window == "flattop" and scaling == "spectrum":
+            # The default: numpy's FFT gives scipy.signal's estimate to round-off without the
+            # 0.3-0.9 s that importing scipy.signal costs (checked in the tests).
+            frequency, estimate = _flattop_periodogram(samples, fs)
+        else:
+            from scipy import signal  # imported here: scipy.signal takes 0.3-0.9 s to import
 
-        frequency, estimate = signal.periodogram(samples, fs=fs, window=window, scaling=scaling)
+            frequency, estimate = signal.periodogram(samples, fs=fs, window=window, scaling=scaling)
     elif method == "welch":
         nperseg = min(samples.size, 256) if segment_length is None else int(segment_length)
         from scipy import signal
@@ -169,6 +175,34 @@ def spectrum(time: np.ndarray, values: np.ndarray, *,
     if kind == "amplitude":
         estimate = np.sqrt(2.0 * estimate)
     return frequency, estimate
+
+
+#: Coefficients of the flat-top window, the five-term cosine sum of
+#: ``scipy.signal.windows.flattop``: ``w = sum_k a_k cos(k x)``, ``x`` from ``-pi`` to ``pi`` [1].
+FLATTOP_COEFFICIENTS = (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368)
+
+
+def flattop_window(n: int) -> np.ndarray:
+    """The periodic (DFT-even) flat-top window of ``n`` points [1], as scipy.signal's ``get_window("flattop", n)``."""
+    x = np.linspace(-np.pi, np.pi, n + 1)[:n]
+    return sum(a * np.cos(k * x) for k, a in enumerate(FLATTOP_COEFFICIENTS))
+
+
+def _flattop_periodogram(samples: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided power spectrum (``scaling="spectrum"``) of the mean-removed samples, flat-top window.
+
+    ``S_k = c_k |sum_n w_n (x_n - mean x) exp(-2 pi i k n / N)|^2 / (sum_n w_n)^2`` with
+    ``c_k = 2`` except at zero frequency and, for even ``N``, at the Nyquist frequency.
+    """
+    n = samples.size
+    window = flattop_window(n)
+    transform = np.fft.rfft((samples - samples.mean()) * window)
+    estimate = (transform.real**2 + transform.imag**2) / window.sum() ** 2
+    if n % 2:
+        estimate[1:] *= 2.0
+    else:
+        estimate[1:-1] *= 2.0
+    return np.fft.rfftfreq(n, 1.0 / fs), estimate
 
 
 def peak(frequency: np.ndarray, spectrum: np.ndarray,

@@ -25,6 +25,11 @@ __all__ = ["MODEL_RANGE_LENGTH_OVER_RADIUS", "format_mission_summary", "format_s
 MODEL_RANGE_LENGTH_OVER_RADIUS = 0.1
 
 
+def _values(ds: xr.Dataset, name: str) -> np.ndarray:
+    """The values of a variable as floats (read from the Variable: no DataArray is built)."""
+    return np.asarray(ds.variables[name].values, dtype=float)
+
+
 def _largest_magnitude(ds: xr.Dataset, values: np.ndarray) -> tuple[float, float]:
     """Largest ``|values|`` over the finite samples, and its time [orbits] (NaN if none)."""
     magnitude = np.abs(np.asarray(values, dtype=float))
@@ -32,7 +37,7 @@ def _largest_magnitude(ds: xr.Dataset, values: np.ndarray) -> tuple[float, float
     if not finite.any():
         return math.nan, math.nan
     index = int(np.argmax(np.where(finite, magnitude, -np.inf)))
-    return float(magnitude[index]), float(ds["time_orbits"].values[index])
+    return float(magnitude[index]), float(_values(ds, "time_orbits")[index])
 
 
 def summary(ds: xr.Dataset) -> dict[str, Any]:
@@ -76,18 +81,18 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
 
     code = str(ds.attrs.get("status", "unknown"))
     ok = any(status.code == code and status.ok for status in RunStatus)
-    time = np.asarray(ds["time"].values, dtype=float)
-    time_orbits = np.asarray(ds["time_orbits"].values, dtype=float)
-    length = np.asarray(ds["l"].values, dtype=float)
+    time = _values(ds, "time")
+    time_orbits = _values(ds, "time_orbits")
+    length = _values(ds, "l")
     finite_length = length[np.isfinite(length)]
-    phi = np.asarray(ds["phi"].values, dtype=float)
+    phi = _values(ds, "phi")
     if "spacecraft_vertical_angle" in ds:
-        vertical = np.asarray(ds["spacecraft_vertical_angle"].values, dtype=float)
+        vertical = _values(ds, "spacecraft_vertical_angle")
     else:
-        vertical = phi + np.asarray(ds["alpha"].values, dtype=float)
+        vertical = phi + _values(ds, "alpha")
     max_phi, max_phi_time = _largest_magnitude(ds, phi)
     max_vertical, max_vertical_time = _largest_magnitude(ds, vertical)
-    tension = np.asarray(ds["tension"].values, dtype=float)
+    tension = _values(ds, "tension")
     finite_tension = np.isfinite(tension)
     if finite_tension.any():
         peak_index = int(np.argmax(np.where(finite_tension, tension, -np.inf)))
@@ -110,10 +115,10 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
     last = time >= time[-1] - period / math.sqrt(3.0) if time.size else np.zeros(0, dtype=bool)
     last_phi = phi[last & np.isfinite(phi)]
     final_swing = 0.5 * float(last_phi.max() - last_phi.min()) if last_phi.size else math.nan
-    vertical_rate = np.asarray(ds["phi_dot"].values, dtype=float) + np.asarray(ds["alpha_dot"].values, dtype=float)
+    vertical_rate = _values(ds, "phi_dot") + _values(ds, "alpha_dot")
     max_rate, _ = _largest_magnitude(ds, vertical_rate)
     if "sensed_acceleration" in ds:
-        sensed = np.asarray(ds["sensed_acceleration"].values, dtype=float)
+        sensed = _values(ds, "sensed_acceleration")
         max_sensed, max_sensed_time = _largest_magnitude(ds, sensed)
         finite_sensed = sensed[np.isfinite(sensed)]
         rms_sensed = float(np.sqrt(np.mean(finite_sensed**2))) if finite_sensed.size else math.nan
@@ -122,13 +127,13 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
     peak_frequency, peak_amplitude = math.nan, math.nan
     for name in ("x_sensor_body_spectrum", "y_sensor_body_spectrum"):
         if name in ds and ds[name].size > 1:
-            amplitude = np.asarray(ds[name].values, dtype=float)[1:]  # without the zero frequency
+            amplitude = _values(ds, name)[1:]  # without the zero frequency
             index = int(np.argmax(amplitude))
             if not amplitude[index] <= peak_amplitude:
                 peak_amplitude = float(amplitude[index])
-                peak_frequency = float(np.asarray(ds["frequency"].values)[1:][index])
-    impulse = np.asarray(ds["control_impulse"].values, dtype=float) if "control_impulse" in ds else np.zeros(1)
-    ratio = length / np.asarray(ds["r"].values, dtype=float)
+                peak_frequency = float(_values(ds, "frequency")[1:][index])
+    impulse = _values(ds, "control_impulse") if "control_impulse" in ds else np.zeros(1)
+    ratio = length / _values(ds, "r")
     ratio = ratio[np.isfinite(ratio)]
     max_ratio = float(ratio.max()) if ratio.size else math.nan
     return {
