@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -276,3 +277,28 @@ def test_progress_reaches_one(make_problem) -> None:
     problem = make_problem(UniformDeployment(rate=0.0), duration=PERIOD, output_step=60.0, l=1e3)
     run(problem, progress=seen.append)
     assert seen[-1] == 1.0 and seen == sorted(seen)
+
+
+@pytest.fixture(scope="module")
+def demo_with_and_without_progress():
+    from tethersim.io.scenario import Scenario
+
+    problem = Scenario.from_toml(Path(__file__).resolve().parents[2] / "examples" / "demo.toml").to_problem()
+    seen: list[float] = []
+    return run(problem), run(problem, progress=seen.append), seen
+
+
+def test_progress_reporting_takes_the_same_steps(demo_with_and_without_progress) -> None:
+    quiet, reported, _ = demo_with_and_without_progress
+    assert reported.n_steps == quiet.n_steps
+
+
+def test_progress_reporting_gives_the_same_samples_bit_for_bit(demo_with_and_without_progress) -> None:
+    quiet, reported, _ = demo_with_and_without_progress
+    np.testing.assert_array_equal(reported.state, quiet.state)
+
+
+def test_progress_is_reported_while_the_run_goes_on(demo_with_and_without_progress) -> None:
+    _, _, seen = demo_with_and_without_progress
+    # Reported at least every 0.5 % of the duration that a step crosses: many reports in 3 orbits.
+    assert len([f for f in seen if f < 1.0]) >= 50

@@ -587,7 +587,8 @@ class HeyokaEngine:
 
     def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
-                  scaled_grid: Iterable[float] | None = None, max_steps: int | None = None) -> SegmentResult:
+                  scaled_grid: Iterable[float] | None = None, max_steps: int | None = None,
+                  step_callback: Callable[[float], None] | None = None) -> SegmentResult:
         """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at any event.
 
         All events of the compiled integrator are armed (``armed`` is for the scipy engine;
@@ -597,7 +598,9 @@ class HeyokaEngine:
         at once; the parameters may have changed (a mode switch). ``scaled_grid``, if given,
         holds the floats of ``grid / time_scale``, converted once by a caller that propagates
         over parts of one grid. ``max_steps`` replaces the engine's step limit for this call
-        (the caller's budget for the rest of a run).
+        (the caller's budget for the rest of a run). ``step_callback(t)``, if given, is called
+        after each step with the time reached (heyoka's step callback: the steps are the same
+        with and without it).
         """
         compiled = self._compiled(system, len(pars))
         ta = compiled.integrator
@@ -614,7 +617,14 @@ class HeyokaEngine:
         full_grid = [ta.time]
         full_grid += scaled_grid if scaled_grid is not None else (np.asarray(grid, dtype=float) / T).tolist()
         limit = self.max_steps if max_steps is None else max_steps
-        outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=limit)
+        if step_callback is None:
+            outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=limit)
+        else:
+            def callback(integrator: Any) -> bool:
+                step_callback(integrator.time * T)
+                return True
+
+            outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=limit, callback=callback)
         # The first row is the start of this call, which the caller has already recorded.
         states = out[1:]
         states *= S  # back from the scaled variables, in place: out is this call's own array

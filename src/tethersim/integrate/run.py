@@ -311,19 +311,17 @@ class _Driver:
         heyoka_steps, limit = 0, problem.solver.max_steps  # the step limit counts heyoka's steps
         start_wall = time.perf_counter()
 
-        chunks = _chunks(grid, 50 if self.progress is not None else 1)
-        offsets = [0] if len(chunks) == 1 else np.cumsum([0] + [c.size for c in chunks[:-1]]).tolist()
         grid_list: list[float] | None = None  # the grid in heyoka's time unit, converted once
-        chunk_index = 0
+        # Progress is reported from heyoka's step callback (or at the end of each propagation):
+        # the propagations, and so the steps, are the same with and without it.
+        report = None if self.progress is None else _ProgressReport(self.progress, float(grid[-1]))
         resume = False
-        while status is RunStatus.COMPLETED and chunk_index < len(chunks):
-            chunk = chunks[chunk_index]
+        while status is RunStatus.COMPLETED:
             # The output times after t (the grid is increasing): a view, not a copy.
-            first = int(np.searchsorted(chunk, t * (1 + 1e-15) + 1e-300, side="right"))
-            remaining = chunk[first:]
+            first = int(np.searchsorted(grid, t * (1 + 1e-15) + 1e-300, side="right"))
+            remaining = grid[first:]
             if remaining.size == 0:
-                chunk_index += 1
-                continue
+                break
             engine = self.engine(phase)
             if limit and heyoka_steps >= limit and isinstance(engine, HeyokaEngine):
                 status = RunStatus.STEP_LIMIT  # the budget went in the propagation that ended at an event
@@ -338,20 +336,18 @@ class _Driver:
             else:  # heyoka arms every event of the compiled system: no list of armed events
                 if grid_list is None:
                     grid_list = (grid / engine.time_scale).tolist()
-                start = offsets[chunk_index] + first
                 result = engine.propagate(system, pars, y, t, remaining, {}, resume=resume,
-                                          scaled_grid=grid_list[start:start + remaining.size],
+                                          scaled_grid=grid_list[first:], step_callback=report,
                                           max_steps=limit - heyoka_steps if limit else 0)
                 heyoka_steps += result.n_steps
             resume = True  # from here on, the same phase goes on from where this propagation stopped
             n_steps += result.n_steps
             _append(times, states, config_runs, result.times, result.states, config)
             t, y = result.stop_time, result.stop_state
+            if report is not None:
+                report(t)
             if result.stop == "end":
-                if self.progress is not None:
-                    self.progress(min(1.0, t / grid[-1]))
-                chunk_index += 1
-                continue
+                break
             if result.stop in ("non_finite", "step_limit", "failed"):
                 status = {"non_finite": RunStatus.NON_FINITE, "step_limit": RunStatus.STEP_LIMIT,
                           "failed": RunStatus.FAILED}[result.stop]
@@ -533,10 +529,19 @@ def _tether_state(problem: Problem) -> tuple[float, ...]:
     return (i.l, i.l_dot, i.phi, i.phi_dot, i.alpha, i.alpha_dot)
 
 
-def _chunks(grid: np.ndarray, n: int) -> list[np.ndarray]:
-    if n == 1:
-        return [grid]
-    return [c for c in np.array_split(grid, min(n, grid.size)) if c.size]
+class _ProgressReport:
+    """Calls ``progress(fraction)`` when the run has gone on by at least a step of the fraction."""
+
+    STEP = 0.005  # [1] of the duration between two reports
+
+    def __init__(self, progress: Callable[[float], None], end: float) -> None:
+        self.progress, self.end, self.reported = progress, end, -1.0
+
+    def __call__(self, t: float) -> None:
+        fraction = min(1.0, t / self.end)
+        if fraction >= self.reported + self.STEP:
+            self.reported = fraction
+            self.progress(fraction)
 
 
 def _per_sample(pars: list[list[float]], counts: list[int]) -> list:
