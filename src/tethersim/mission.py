@@ -66,6 +66,7 @@ from tethersim.capsule.flight import Flight, FlightStatus, altitude, propagate_f
 from tethersim.capsule.release import ReleaseState, orbital_frame_states, release_state
 from tethersim.capsule.settings import ReturnSettings
 from tethersim.integrate.problem import PhaseEnd, Problem, RunStatus
+from tethersim.model._layouts import ELLIPTIC_STATE
 
 if TYPE_CHECKING:
     from tethersim.scenario import Scenario
@@ -80,7 +81,7 @@ __all__ = [
 #: Values of the ``mission_status`` attribute besides the flight statuses.
 MISSION_STATUSES = ("landed", "skip_out", "in_orbit", "time_limit", "non_finite", "not_released")
 
-_STATE = ("r", "r_dot", "theta", "theta_dot", "l", "l_dot", "phi", "phi_dot", "alpha", "alpha_dot")
+_STATE = ELLIPTIC_STATE.names
 
 #: Units and long names of the capsule variables.
 CAPSULE_METADATA: dict[str, tuple[str, str]] = {

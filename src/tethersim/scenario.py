@@ -128,6 +128,7 @@ from tethersim.integrate.problem import (
     ProblemError,
     SolverSettings,
 )
+from tethersim.model.dimensions import readable
 from tethersim.model.parameters import CENTRAL_BODIES, CentralBody, ParameterError, Parameters
 from tethersim.units import DIMENSIONLESS, UnitError, to_si
 
@@ -452,7 +453,7 @@ def _core_table(core_class: type, key: str, choices: Sequence[str], kind: str, d
     fields: dict[str, Any] = {key: (Literal[core_class.name], Field(description=f"{description} ({', '.join(choices)})"))}
     for name, unit in zip(core_class.parameter_names(), core_class.units, strict=True):
         meaning = f"parameter {name} of the {core_class.name!r} {kind}"
-        fields[name] = (Annotated[float, _Quantity(unit, meaning)], ...)
+        fields[name] = (Annotated[float, _Quantity(readable(unit), meaning)], ...)  # the core's UDUNITS, as pint reads it
     return create_model(f"{core_class.__name__}Table", __base__=base, __doc__=core_class.__doc__, **fields)
 
 
@@ -553,7 +554,7 @@ class PhaseEndTable(_Table):
     """An entry of ``[[phases.ends]]``: the phase ends when ``quantity`` crosses ``value``."""
 
     quantity: Literal[tuple(END_QUANTITIES)] = Field(  # type: ignore[valid-type]
-        description="what ends the phase: " + ", ".join(f"{q} [{u}]" for q, u in END_QUANTITIES.items())
+        description="what ends the phase: " + ", ".join(f"{q} [{readable(u)}]" for q, u in END_QUANTITIES.items())
     )
     value: Any = Field(description="the value whose crossing ends the phase, in the unit of the quantity")
     direction: Literal["any", "increasing", "decreasing"] = Field(
@@ -564,7 +565,7 @@ class PhaseEndTable(_Table):
 
     @model_validator(mode="after")
     def _build_end(self) -> Self:
-        unit = END_QUANTITIES[self.quantity]
+        unit = readable(END_QUANTITIES[self.quantity])  # the core's UDUNITS, as pint reads it
         try:
             value = to_si(self.value, unit)
         except UnitError as exc:

@@ -41,6 +41,8 @@ import numpy as np
 from tethersim.capsule.errors import CapsuleError, require_finite, require_positive
 from tethersim.capsule.kepler import Elements, circular_speed, orbital_elements
 from tethersim.model import positions_orbital
+from tethersim.model._layouts import ELLIPTIC_STATE
+from tethersim.model.dimensions import readable
 from tethersim.model.parameters import Parameters
 
 __all__ = [
@@ -56,8 +58,8 @@ __all__ = [
 #: and ``remaining``, the centre of mass of the spacecraft plus the deployed tether.
 POINTS = ("spacecraft", "end", "centre", "remaining")
 
-STATE_NAMES = ("r", "r_dot", "theta", "theta_dot", "l", "l_dot", "phi", "phi_dot", "alpha", "alpha_dot")
-STATE_UNITS = ("m", "m/s", "rad", "rad/s", "m", "m/s", "rad", "rad/s", "rad", "rad/s")
+STATE_NAMES = ELLIPTIC_STATE.names
+STATE_UNITS = tuple(readable(unit) for unit in ELLIPTIC_STATE.units)  # "m/s" in messages
 
 #: Time step of the complex-step derivative [s]: the derivative is exact to O(step^2), i.e.
 #: to round-off for any step below ~1e-8 s; the imaginary parts never mix with the real ones.

@@ -23,8 +23,10 @@ spend; for thrusters of arm ``d`` the propellant impulse is this over ``d``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any, ClassVar
+
+from tethersim.model.layout import Layout, LayoutUnits, check_declared_units, field_layout, quantity
 
 __all__ = ["ATTITUDE_CONTROLLERS", "AttitudeControl", "AttitudeError", "PDAttitudeControl", "ThrusterAttitudeControl"]
 
@@ -34,26 +36,40 @@ class AttitudeError(ValueError):
 
 
 class AttitudeControl:
-    """Base of the controllers: frozen dataclasses of SI floats."""
+    """Base of the controllers: frozen dataclasses of SI floats, each field declared with its
+    unit (``torque: float = quantity("N m")``, UDUNITS), checked when the class is defined."""
 
     name: ClassVar[str]
-    #: Units of the fields, in field order.
-    units: ClassVar[tuple[str, ...]]
+    #: Units of the values (UDUNITS), in field order: those of :meth:`layout`.
+    units = LayoutUnits()
+    #: The controller's modes: runtime parameters that the driver changes at located events,
+    #: after its values, with their units.
+    modes: ClassVar[Layout] = Layout((), ())
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        check_declared_units(cls)
+
+    @classmethod
+    def layout(cls) -> Layout:
+        """Names, order and units of the controller's values (its fields)."""
+        return field_layout(cls)
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, f.name)
+        for name in self.layout().names:
+            value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise AttitudeError(f"{self.name}.{f.name} = {value!r}: expected a finite number")
-            object.__setattr__(self, f.name, float(value))
+                raise AttitudeError(f"{self.name}.{name} = {value!r}: expected a finite number")
+            object.__setattr__(self, name, float(value))
 
     def values(self) -> tuple[float, ...]:
-        """Numeric values in field order."""
-        return tuple(float(getattr(self, f.name)) for f in fields(self))  # type: ignore[arg-type]
+        """Numeric values in the order of :meth:`layout`."""
+        return tuple(float(getattr(self, name)) for name in self.layout().names)
 
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
+        """Names of the controller's values, in order."""
+        return cls.layout().names
 
 
 @dataclass(frozen=True)
@@ -72,12 +88,14 @@ class PDAttitudeControl(AttitudeControl):
         ``beta_ref`` [rad], the commanded angle of the body axis to the local vertical.
     """
 
-    proportional_gain: float
-    derivative_gain: float
-    maximum_torque: float
-    reference_angle: float
+    proportional_gain: float = quantity("N m rad-1")
+    derivative_gain: float = quantity("N m s rad-1")
+    maximum_torque: float = quantity("N m")
+    reference_angle: float = quantity("rad")
     name: ClassVar[str] = "pd"
-    units: ClassVar[tuple[str, ...]] = ("N m/rad", "N m s/rad", "N m", "rad")
+    #: 1 in the linear range (0 when saturated), the held torque when saturated, and the sign
+    #: of the torque (for ``|M_c|``).
+    modes: ClassVar[Layout] = Layout(("w_linear", "saturated_torque", "torque_sign"), ("1", "N m", "1"))
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -113,13 +131,14 @@ class ThrusterAttitudeControl(AttitudeControl):
         ``beta_ref`` [rad].
     """
 
-    torque: float
-    on_angle: float
-    off_angle: float
-    rate_gain: float
-    reference_angle: float
+    torque: float = quantity("N m")
+    on_angle: float = quantity("rad")
+    off_angle: float = quantity("rad")
+    rate_gain: float = quantity("s")
+    reference_angle: float = quantity("rad")
     name: ClassVar[str] = "thrusters"
-    units: ClassVar[tuple[str, ...]] = ("N m", "rad", "rad", "s", "rad")
+    #: -1, 0 or +1 times the torque, and its absolute value.
+    modes: ClassVar[Layout] = Layout(("firing", "firing_abs"), ("1", "1"))
 
     def __post_init__(self) -> None:
         super().__post_init__()

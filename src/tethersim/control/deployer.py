@@ -27,6 +27,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from tethersim.model.layout import Layout, check_declared_units, field_layout, quantity
+
 __all__ = ["Deployer", "DeployerError", "momentum_flux"]
 
 
@@ -64,12 +66,21 @@ class Deployer:
         Strongest braking the brake adds to the friction [N]; positive.
     """
 
-    floor_tension: float
-    floor_rate_coefficient: float
-    maximum_braking: float
+    floor_tension: float = quantity("N")
+    floor_rate_coefficient: float = quantity("N s2 m-2")
+    maximum_braking: float = quantity("N")
+
+    @classmethod
+    def layout(cls) -> Layout:
+        """Names, order and units of the deployer's values (its fields)."""
+        return field_layout(cls)
+
+    def values(self) -> tuple[float, ...]:
+        """Numeric values in the order of :meth:`layout`."""
+        return tuple(getattr(self, name) for name in self.layout().names)
 
     def __post_init__(self) -> None:
-        for name in ("floor_tension", "floor_rate_coefficient", "maximum_braking"):
+        for name in self.layout().names:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise DeployerError(f"deployer.{name} = {value!r}: expected a finite number")
@@ -89,3 +100,6 @@ class Deployer:
     def ceiling(self, l_dot: Any) -> Any:
         """Strongest exit tension [N] at deployment rate ``l_dot`` [m/s]: the floor plus the braking."""
         return self.floor(l_dot) + self.maximum_braking
+
+
+check_declared_units(Deployer)

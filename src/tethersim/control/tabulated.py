@@ -66,6 +66,8 @@ if TYPE_CHECKING:  # scipy.interpolate takes ~0.3 s to import: only where a tabl
     from scipy.interpolate import CubicHermiteSpline, CubicSpline, PchipInterpolator, PPoly
 
 from tethersim.control.tension import LawContext, LawError, TensionLaw
+from tethersim.model._layouts import ELLIPTIC_STATE
+from tethersim.model.layout import Layout, quantity
 
 __all__ = [
     "History",
@@ -281,14 +283,13 @@ class TimePolynomialTension(TensionLaw):
     each piece is still checked by the driver).
     """
 
-    start: float
-    duration: float
-    c0: float
-    c1: float
-    c2: float
-    c3: float
+    start: float = quantity("s")
+    duration: float = quantity("s")
+    c0: float = quantity("N")
+    c1: float = quantity("N")
+    c2: float = quantity("N")
+    c3: float = quantity("N")
     name: ClassVar[str] = "time_polynomial_tension"
-    units: ClassVar[tuple[str, ...]] = ("s", "s", "N", "N", "N", "N")
     can_change_sign: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
@@ -325,15 +326,14 @@ class TimePolynomialLength(TensionLaw):
         its rate.
     """
 
-    start: float
-    duration: float
-    c0: float
-    c1: float
-    c2: float
-    c3: float
+    start: float = quantity("s")
+    duration: float = quantity("s")
+    c0: float = quantity("m")
+    c1: float = quantity("m")
+    c2: float = quantity("m")
+    c3: float = quantity("m")
     name: ClassVar[str] = "time_polynomial_length"
     kind: ClassVar[str] = "length"
-    units: ClassVar[tuple[str, ...]] = ("s", "s", "m", "m", "m", "m")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -381,20 +381,19 @@ class TimePolynomialTracking(TensionLaw):
         Gains on the length error and on the rate error [1].
     """
 
-    start: float
-    duration: float
-    a0: float
-    a1: float
-    a2: float
-    a3: float
-    p0: float
-    p1: float
-    p2: float
-    p3: float
-    k_l: float
-    k_v: float
+    start: float = quantity("s")
+    duration: float = quantity("s")
+    a0: float = quantity("m")
+    a1: float = quantity("m")
+    a2: float = quantity("m")
+    a3: float = quantity("m")
+    p0: float = quantity("N")
+    p1: float = quantity("N")
+    p2: float = quantity("N")
+    p3: float = quantity("N")
+    k_l: float = quantity("1")
+    k_v: float = quantity("1")
     name: ClassVar[str] = "time_polynomial_tracking"
-    units: ClassVar[tuple[str, ...]] = ("s", "s", "m", "m", "m", "m", "N", "N", "N", "N", "1", "1")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -458,12 +457,10 @@ class PiecewiseLaw(TensionLaw):
         last = self.pieces()[-1]
         return last.start + last.duration  # type: ignore[attr-defined]
 
-    def values(self) -> tuple[float, ...]:
-        return ()
-
     @classmethod
-    def parameter_names(cls) -> tuple[str, ...]:
-        return ()
+    def layout(cls) -> Layout:
+        """Empty: the law is run as its pieces, whose values are the runtime parameters."""
+        return Layout((), ())
 
     def _set_pieces(self, piece: type[TensionLaw], interpolants: dict[str, PPoly], *constants: float) -> None:
         """Keep the interpolants (as attributes of these names; all on the same knots) and make
@@ -603,8 +600,8 @@ class NominalProgramme(PiecewiseLaw):
     length: np.ndarray
     length_rate: np.ndarray
     tension: np.ndarray
-    k_l: float
-    k_v: float
+    k_l: float = quantity("1")
+    k_v: float = quantity("1")
     name: ClassVar[str] = "nominal_programme"
     reference: CubicHermiteSpline = field(init=False, repr=False)
     nominal_tension: PchipInterpolator = field(init=False, repr=False)
@@ -660,7 +657,8 @@ class NominalProgramme(PiecewiseLaw):
             else:
                 last = time[i]
         state = np.asarray(trajectory.state, dtype=float)
-        return cls(time[keep], state[keep, 4], state[keep, 5], np.asarray(trajectory.tension, dtype=float)[keep],
+        l, l_dot = ELLIPTIC_STATE.index("l"), ELLIPTIC_STATE.index("l_dot")
+        return cls(time[keep], state[keep, l], state[keep, l_dot], np.asarray(trajectory.tension, dtype=float)[keep],
                    k_l, k_v)
 
 

@@ -23,10 +23,12 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+
+from tethersim.model.layout import Layout, LayoutUnits, check_declared_units, field_layout, quantity
 
 __all__ = [
     "BoundedRetrieval",
@@ -72,37 +74,49 @@ class LawContext:
 
 
 class TensionLaw:
-    """Base of the built-in laws. Subclasses are frozen dataclasses of SI floats."""
+    """Base of the built-in laws. Subclasses are frozen dataclasses of SI floats, each field
+    declared with its unit (``rate: float = quantity("m s-1")``, UDUNITS), which is checked
+    when the class is defined."""
 
     #: Registered name used in scenario files.
     name: ClassVar[str]
     #: ``"tension"`` (the law gives P) or ``"length"`` (the law gives l_ddot).
     kind: ClassVar[str] = "tension"
-    #: Units of the fields, in field order.
-    units: ClassVar[tuple[str, ...]] = ()
+    #: Units of the values (UDUNITS), in field order: those of :meth:`layout`.
+    units = LayoutUnits()
     #: Whether the law can run on the compiled engine.
     compiled: ClassVar[bool] = True
     #: Whether the tension can change sign during a run (a constant cannot: it is checked
     #: once at the start, and no slack event is armed for it).
     can_change_sign: ClassVar[bool] = True
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        check_declared_units(cls)
+
+    @classmethod
+    def layout(cls) -> Layout:
+        """Names, order and units of the law's values: its fields that carry a unit (the
+        runtime parameters of the engine, in this order)."""
+        return field_layout(cls)
+
     def values(self) -> tuple[float, ...]:
-        """Numeric values of the law, in field order (the runtime parameters of the engine)."""
-        return tuple(float(getattr(self, f.name)) for f in fields(self))  # type: ignore[arg-type]
+        """Numeric values of the law, in the order of :meth:`layout` (the runtime parameters of the engine)."""
+        return tuple(float(getattr(self, name)) for name in self.layout().names)
 
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:
-        """Names of the law's fields, in order."""
-        return tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
+        """Names of the law's values, in order."""
+        return cls.layout().names
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, f.name)
+        for name in self.layout().names:
+            value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise LawError(f"{self.name}.{f.name} = {value!r}: expected a real number")
+                raise LawError(f"{self.name}.{name} = {value!r}: expected a real number")
             if not math.isfinite(value):
-                raise LawError(f"{self.name}.{f.name} = {value!r}: must be finite")
-            object.__setattr__(self, f.name, float(value))
+                raise LawError(f"{self.name}.{name} = {value!r}: must be finite")
+            object.__setattr__(self, name, float(value))
 
     @staticmethod
     def expression(ns: Any, ctx: LawContext, values: Sequence[Any]) -> Any:
@@ -114,9 +128,8 @@ class TensionLaw:
 class ConstantTension(TensionLaw):
     """``P = tension`` [N]."""
 
-    tension: float
+    tension: float = quantity("N")
     name: ClassVar[str] = "constant"
-    units: ClassVar[tuple[str, ...]] = ("N",)
     can_change_sign: ClassVar[bool] = False
 
     @staticmethod
@@ -138,12 +151,11 @@ class LinearFeedback(TensionLaw):
         Commanded length [m].
     """
 
-    a: float
-    b: float
-    c: float
-    l_c: float
+    a: float = quantity("1")
+    b: float = quantity("1")
+    c: float = quantity("1")
+    l_c: float = quantity("m")
     name: ClassVar[str] = "linear_feedback"
-    units: ClassVar[tuple[str, ...]] = ("1", "1", "1", "m")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -164,10 +176,9 @@ class UniformDeployment(TensionLaw):
     The initial length rate of the run must equal ``rate``.
     """
 
-    rate: float
+    rate: float = quantity("m s-1")
     name: ClassVar[str] = "uniform"
     kind: ClassVar[str] = "length"
-    units: ClassVar[tuple[str, ...]] = ("m/s",)
 
     @staticmethod
     def expression(ns: Any, ctx: LawContext, values: Sequence[Any]) -> Any:
@@ -189,10 +200,9 @@ class ExponentialDeployment(TensionLaw):
         ``sin 2 phi = -4 c / 3`` (exists for ``c <= 3/4``). Negative ``c`` retrieves.
     """
 
-    c: float
+    c: float = quantity("1")
     name: ClassVar[str] = "exponential"
     kind: ClassVar[str] = "length"
-    units: ClassVar[tuple[str, ...]] = ("1",)
 
     @staticmethod
     def expression(ns: Any, ctx: LawContext, values: Sequence[Any]) -> Any:
@@ -222,13 +232,6 @@ class CallableTension(TensionLaw):
     def __post_init__(self) -> None:
         if not callable(self.function):
             raise LawError(f"callable.function = {self.function!r}: expected a callable")
-
-    def values(self) -> tuple[float, ...]:
-        return ()
-
-    @classmethod
-    def parameter_names(cls) -> tuple[str, ...]:
-        return ()
 
 
 
@@ -287,12 +290,11 @@ class BoundedRetrieval(TensionLaw):
     ``phi_dot`` starts off the command and is not covered by the bound.
     """
 
-    c: float
-    k: float
-    g: float
+    c: float = quantity("1")
+    k: float = quantity("1")
+    g: float = quantity("1")
     name: ClassVar[str] = "bounded_retrieval"
     kind: ClassVar[str] = "length"
-    units: ClassVar[tuple[str, ...]] = ("1", "1", "1")
 
     def __post_init__(self) -> None:
         super().__post_init__()

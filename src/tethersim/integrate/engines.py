@@ -78,6 +78,7 @@ def _source_fingerprint() -> str:
 
     here = Path(__file__).resolve().parent
     files = [here / "system.py", here / "engines.py", here.parent / "model" / "_generated.py",
+             here.parent / "model" / "_layouts.py", here.parent / "model" / "layout.py",
              here.parent / "model" / "paper.py", here.parent / "control" / "tension.py",
              here.parent / "control" / "attitude.py", here.parent / "control" / "deployer.py",
              here.parent / "control" / "tabulated.py"]

@@ -17,6 +17,8 @@ import numpy as np
 from tethersim.control.attitude import AttitudeControl
 from tethersim.control.deployer import Deployer
 from tethersim.control.tension import TensionLaw
+from tethersim.model._layouts import ELLIPTIC_STATE, FORMULATIONS
+from tethersim.model.dimensions import readable
 from tethersim.model.parameters import Parameters
 
 __all__ = [
@@ -34,7 +36,6 @@ __all__ = [
     "Trajectory",
 ]
 
-FORMULATIONS = ("paper", "corrected", "coupled")
 
 
 class ProblemError(ValueError):
@@ -138,12 +139,12 @@ class EventSettings:
     minimum_length: float = 0.0
 
 
-#: Quantities on which a phase can end, with their SI units.
+#: Quantities on which a phase can end, with their SI units (UDUNITS).
 END_QUANTITIES: dict[str, str] = {
     "length": "m",            # deployed length l
     "duration": "s",          # time since the phase started
     "angle": "rad",           # tether angle phi to the local vertical
-    "length_rate": "m/s",     # l_dot
+    "length_rate": "m s-1",   # l_dot
     "spacecraft_angle": "rad",  # beta = phi + alpha
     "time": "s",              # time since the start of the run
 }
@@ -183,7 +184,7 @@ class PhaseEnd:
 
     def describe(self) -> str:
         """``"length = 3500 m"``."""
-        return f"{self.quantity} = {self.value:.6g} {END_QUANTITIES[self.quantity]}"
+        return f"{self.quantity} = {self.value:.6g} {readable(END_QUANTITIES[self.quantity])}"
 
 
 @dataclass(frozen=True)
@@ -498,4 +499,5 @@ class Trajectory:
         if self.tension_mode is None:
             self.tension_mode = np.full(n, "law")
 
-    STATE_NAMES = ("r", "r_dot", "theta", "theta_dot", "l", "l_dot", "phi", "phi_dot", "alpha", "alpha_dot")
+    #: The columns of ``state``: the elliptic state layout.
+    STATE_NAMES = ELLIPTIC_STATE.names

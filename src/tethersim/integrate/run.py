@@ -21,7 +21,8 @@ from tethersim.control.deployer import momentum_flux
 from tethersim.control.tension import CallableTension
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
 from tethersim.integrate.problem import Event, Phase, Problem, ProblemError, RunStatus, Trajectory
-from tethersim.integrate.system import DOMAIN_LIMITS, Modes, PhaseSystem, Scaling
+from tethersim.integrate.system import DOMAIN_LIMITS, Modes, PhaseSystem, Scaling, integrated_variables
+from tethersim.model._layouts import ELLIPTIC_STATE, STATES
 
 __all__ = ["run"]
 
@@ -41,11 +42,14 @@ def _scaling(problem: Problem, form: str) -> Scaling:
     return Scaling(time=1.0 / omega, length=L, tension=m * omega**2 * L, work=m * omega**2 * L**2)
 
 
-def _orbit_state(problem: Problem) -> tuple[float, float, float, float]:
+def _orbit_state(problem: Problem) -> tuple[float, ...]:
+    """The SI orbit state at the start, in the order of the ``orbit`` part of the elliptic state."""
     o = problem.orbit
+    names = ELLIPTIC_STATE.part("orbit").names
     if o.kind == "elliptic":
-        return (o.r, o.r_dot, o.theta, o.theta_dot)  # type: ignore[union-attr]
-    return (o.radius, 0.0, 0.0, o.rate(problem.params.mu))  # type: ignore[union-attr]
+        return tuple(getattr(o, name) for name in names)
+    circular = {"r": o.radius, "r_dot": 0.0, "theta": 0.0, "theta_dot": o.rate(problem.params.mu)}  # type: ignore[union-attr]
+    return tuple(circular[name] for name in names)
 
 
 def _variable_scales(problem: Problem, form: str, n_quadratures: int,
@@ -66,20 +70,24 @@ def _variable_scales(problem: Problem, form: str, n_quadratures: int,
     l_scale = max(lengths)
     work = problem.params.m2 * (omega * l_scale) ** 2
     impulse = problem.params.Iz * omega
+    variables = integrated_variables(form, n_quadratures > 1)
     if form == "dimensionless":
         L = problem.orbit.radius  # type: ignore[union-attr]
         m = problem.params.total_mass
         lam = l_scale / L
         unit_work = m * omega**2 * L**2
-        extra = [impulse * omega / unit_work] * (n_quadratures - 1)  # impulses; the torque's work alike
-        return np.array([lam, lam, 1.0, 1.0, 1.0, 1.0, work / unit_work, *extra]), 1.0
-    tether = [l_scale, l_scale * omega, 1.0, omega, 1.0, omega]
-    extra = [impulse, impulse, impulse * omega][: n_quadratures - 1]
-    if form == "circular":
-        return np.array([*tether, work, *extra]), 1.0 / omega
-    r = _orbit_state(problem)[0]
-    turns = max(1.0, omega * problem.duration)
-    return np.array([r, r * omega, turns, omega, *tether, work, *extra]), 1.0 / omega
+        scale = {"l": lam, "l_dot": lam, "phi": 1.0, "phi_dot": 1.0, "alpha": 1.0, "alpha_dot": 1.0,
+                 "tension_work": work / unit_work}
+        # The impulses, and the torque's work alike.
+        scale |= dict.fromkeys(("control_angular_impulse", "control_impulse", "control_work"), impulse * omega / unit_work)
+        return np.array([scale[q] for q in variables.quantities]), 1.0
+    scale = {"l": l_scale, "l_dot": l_scale * omega, "phi": 1.0, "phi_dot": omega, "alpha": 1.0, "alpha_dot": omega,
+             "tension_work": work, "control_angular_impulse": impulse, "control_impulse": impulse,
+             "control_work": impulse * omega}
+    if form == "elliptic":
+        r = dict(zip(ELLIPTIC_STATE.part("orbit").names, _orbit_state(problem)))["r"]
+        scale |= {"r": r, "r_dot": r * omega, "theta": max(1.0, omega * problem.duration), "theta_dot": omega}
+    return np.array([scale[q] for q in variables.quantities]), 1.0 / omega
 
 
 @dataclass
@@ -148,15 +156,15 @@ class _Driver:
         """The Lagrangian demand of a Python-callable law (dimensional forms only)."""
         if not isinstance(phase.law, CallableTension):
             return None
-        n = system.n_base
+        state = system.variables.slice("state")
         function = phase.law.function
         exit_reference = self.problem.tension_reference == "exit"
         rho = self.problem.params.rho
-        o = system.offset
+        l_dot = system.state.quantity_index("l_dot")
 
         def demand(t: float, y) -> float:
-            value = float(function(t, y[:n]))
-            return value - momentum_flux(rho, y[o + 1]) if exit_reference else value
+            value = float(function(t, y[state]))
+            return value - momentum_flux(rho, y[l_dot]) if exit_reference else value
         return demand
 
     def demand_and_limits(self, system: PhaseSystem, phase: Phase, t: float, y: np.ndarray,
@@ -204,9 +212,9 @@ class _Driver:
         attitude = self.problem.attitude
         if attitude is None:
             return
-        o = 4 if self.form == "elliptic" else 0
+        i = {q: STATES[self.form].quantity_index(q) for q in ("phi", "phi_dot", "alpha", "alpha_dot")}
         T = self.scaling.time
-        beta, beta_dot = y[o + 2] + y[o + 4], (y[o + 3] + y[o + 5]) / T
+        beta, beta_dot = y[i["phi"]] + y[i["alpha"]], (y[i["phi_dot"]] + y[i["alpha_dot"]]) / T
         if isinstance(attitude, PDAttitudeControl):
             command = PDAttitudeControl.command(beta, beta_dot, attitude.values())
             if abs(command) > attitude.maximum_torque:
@@ -521,8 +529,8 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
 
 
 def _tether_state(problem: Problem) -> tuple[float, ...]:
-    i = problem.initial
-    return (i.l, i.l_dot, i.phi, i.phi_dot, i.alpha, i.alpha_dot)
+    """The SI tether state at the start, in the order of the ``tether`` part of the elliptic state."""
+    return tuple(getattr(problem.initial, name) for name in ELLIPTIC_STATE.part("tether").names)
 
 
 def _chunks(grid: np.ndarray, n: int) -> list[np.ndarray]:

@@ -18,17 +18,25 @@ is the energy, ``int M_c (phi_dot + alpha_dot) dt``):
   with ``lam = l / L``, ``w = W / (m omega^2 L^2)``, ``h = H omega / (m omega^2 L^2)``,
   ``v = V / (m omega^2 L^2)`` and ``L`` the orbit radius.
 
-Runtime parameters, in order (:meth:`PhaseSystem.parameter_vector`): the model parameters
-of the form; the fixed block (:data:`FIXED_PARS`); the controller's values and modes; one
-value per phase end; the law's values. The *modes* (which limit holds the tension, whether
-the torque is saturated, whether the thrusters fire) are parameters too: the driver changes
-them at located events, and one compiled integrator serves every value.
+The integrated variables have a layout (:func:`integrated_variables`): the state layout of
+the form (generated with the equations, ``tethersim/model/_layouts.py``), then the
+quadratures, each named with the quantity it stands for.
+
+Runtime parameters (:meth:`PhaseSystem.parameter_vector`) are blocks, each with its layout,
+one after the other (:attr:`PhaseSystem.parameters`): ``model`` (the model parameters of
+the form, generated), ``fixed`` (:data:`FIXED_PARS`), ``deployer`` (its fields),
+``attitude`` and ``attitude_modes`` (the controller's fields and modes), ``ends`` (one value
+per phase end) and ``law`` (the law's fields). The system builds the vector and reads it back
+by name through an offset table made once from these layouts; each value is scaled by its
+unit. The *modes* (which limit holds the tension, whether the torque is saturated, whether
+the thrusters fire) are parameters too: the driver changes them at located events, and one
+compiled integrator serves every value.
 """
 
 from __future__ import annotations
 
 import functools
-import math
+import inspect
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -36,22 +44,55 @@ from typing import Any
 import numpy as np
 
 from tethersim.control.attitude import AttitudeControl, PDAttitudeControl, ThrusterAttitudeControl
-from tethersim.control.deployer import momentum_flux
+from tethersim.control.deployer import Deployer, momentum_flux
 from tethersim.control.tension import LawContext, TensionLaw
+from tethersim.integrate.problem import END_QUANTITIES
 from tethersim.model import _generated as gen
-from tethersim.model import equations
+from tethersim.model import Equations
+from tethersim.model import equations as model_equations
+from tethersim.model._layouts import CIRCULAR_STATE, ELLIPTIC_MODEL, ELLIPTIC_STATE, MODEL_PARAMETERS, STATES
+from tethersim.model.dimensions import dimension
+from tethersim.model.layout import Layout
 from tethersim.model.parameters import Parameters
 
-__all__ = ["EventSpec", "Modes", "PhaseSystem", "Scaling"]
+__all__ = ["EventSpec", "Modes", "PhaseSystem", "Scaling", "integrated_variables"]
 
-#: The fixed block of runtime parameters, after the model parameters.
-FIXED_PARS = ("omega_ref", "w_demand", "w_floor", "w_ceiling", "minimum_length", "exit_reference",
-              "floor_tension", "floor_rate_coefficient", "maximum_braking", "phase_start")
-#: Mode parameters appended to each controller's values.
-ATTITUDE_MODE_PARS = {"pd": ("w_linear", "saturated_torque", "torque_sign"), "thrusters": ("firing", "firing_abs")}
+#: The fixed block of runtime parameters, after the model parameters: the reference rate of
+#: the laws, the weights of the tension's sources (the modes of the deployer and of slack),
+#: the length that ends a retrieval, whether a tension law gives the exit tension, and the
+#: time at which the phase started.
+FIXED_PARS = Layout(("omega_ref", "w_demand", "w_floor", "w_ceiling", "minimum_length", "exit_reference",
+                     "phase_start"), ("rad s-1", "1", "1", "1", "m", "1", "s"))
+#: The weights ``(w_demand, w_floor, w_ceiling)`` of each tension mode.
+TENSION_WEIGHTS = {"law": (1.0, 0.0, 0.0), "floor": (0.0, 1.0, 0.0), "ceiling": (0.0, 0.0, 1.0),
+                   "clipped": (0.0, 0.0, 0.0)}
 #: Events that end a run at the limits of its length (see PhaseSystem.domain_limits).
 DOMAIN_LIMITS = ("retracted", "mass_exhausted")
-STATE_OFFSET = {"elliptic": 4, "circular": 0, "dimensionless": 0}
+#: The quadratures, by the quantity they stand for: the work of the tension's generalised
+#: forces ``W``, and with an attitude controller the angular impulse ``H``, the impulse used
+#: ``U`` and the work of the torque ``V`` (SI units; ``w, h, u, v`` in the dimensionless form).
+QUADRATURES = Layout(("W", "H", "U", "V"), ("J", "N m s", "N m s", "J"),
+                     quantities=("tension_work", "control_angular_impulse", "control_impulse", "control_work"))
+#: The SI unit of each quantity of the integrated variables (state and quadratures).
+SI_UNITS: dict[str, str] = {**dict(zip(ELLIPTIC_STATE.names, ELLIPTIC_STATE.units)),
+                            **dict(zip(QUADRATURES.quantities, QUADRATURES.units))}
+
+
+@functools.cache
+def integrated_variables(form: str, controlled: bool) -> Layout:
+    """The layout of the integrated variables of a form: its state (part ``state``, with the
+    state's own parts), then the quadratures (part ``quadratures``), with an attitude
+    controller (``controlled``) or without."""
+    state = STATES[form]
+    count = len(QUADRATURES) if controlled else 1
+    quadratures = Layout(QUADRATURES.names[:count], QUADRATURES.units[:count], quantities=QUADRATURES.quantities[:count])
+    if form == "dimensionless":
+        quadratures = Layout(tuple(n.lower() for n in quadratures.names), ("1",) * count,
+                             quantities=quadratures.quantities)
+    n = len(state)
+    return Layout(state.names + quadratures.names, state.units + quadratures.units,
+                  (("state", 0, n), *state.parts, ("quadratures", n, n + count)),
+                  state.quantities + quadratures.quantities)
 
 
 @dataclass(frozen=True)
@@ -64,6 +105,8 @@ class Scaling:
     length : m per unit of length (``L``)
     tension : N per unit of tension (``m omega^2 L``)
     work : J per unit of work (``m omega^2 L^2``), also N m per unit of torque
+
+    The scale of any unit follows from its dimension (:meth:`factor`).
     """
 
     time: float = 1.0
@@ -72,18 +115,58 @@ class Scaling:
     work: float = 1.0
 
     @functools.cached_property
-    def _factors(self) -> dict[str, float]:
-        T, L, F, E = self.time, self.length, self.tension, self.work
-        return {"1": 1.0, "rad": 1.0, "m": L, "s": T, "N": F, "m/s": L / T, "N m": E, "N m/rad": E,
-                "N m s/rad": E * T, "N m s": E * T, "N s2 m-2": F * T * T / (L * L)}
+    def _fractions(self) -> dict[str, tuple[float, float]]:
+        return {}
+
+    def fraction(self, unit: str) -> tuple[float, float]:
+        """``(numerator, denominator)`` of the SI value of one integration unit of ``unit``.
+
+        The unit (UDUNITS) is read into powers of N, m and s (``kg = N s2 m-1``, the radian
+        is 1); each ``N m`` of the numerator or of the denominator is one :attr:`work`, the
+        rest :attr:`tension`, :attr:`length` and :attr:`time`, multiplied in this order.
+        """
+        cached = self._fractions.get(unit)
+        if cached is not None:
+            return cached
+        powers = dimension(unit)
+        force = powers["kg"]
+        length = powers["m"] - force
+        time = powers["s"] + 2 * force
+        work = 0
+        if force > 0 and length > 0:
+            work = min(force, length)
+        elif force < 0 and length < 0:
+            work = -min(-force, -length)
+        force, length = force - work, length - work
+        numerator, denominator = 1.0, 1.0
+        for scale, power in ((self.work, work), (self.tension, force), (self.length, length), (self.time, time)):
+            for _ in range(abs(power)):
+                if power > 0:
+                    numerator = numerator * scale
+                else:
+                    denominator = denominator * scale
+        self._fractions[unit] = (numerator, denominator)
+        return numerator, denominator
 
     def factor(self, unit: str) -> float:
-        """SI value of one integration unit of ``unit``."""
-        return self._factors[unit]
+        """SI value of one integration unit of ``unit`` (UDUNITS, any SI unit): ``"m s-1"`` is
+        ``length / time``."""
+        numerator, denominator = self.fraction(unit)
+        return numerator / denominator
+
+    def from_si(self, value: Any, unit: str) -> Any:
+        """``value`` [unit] in integration units: times the denominator, over the numerator."""
+        numerator, denominator = self.fraction(unit)
+        return value * denominator / numerator
+
+    def to_si(self, value: Any, unit: str) -> Any:
+        """``value`` in integration units back in ``unit``: times the numerator, over the denominator."""
+        numerator, denominator = self.fraction(unit)
+        return value * numerator / denominator
 
     def law_values(self, law: TensionLaw) -> tuple[float, ...]:
-        """The law's values in integration units (lengths, rates and forces scaled)."""
-        return tuple(v / self.factor(u) for v, u in zip(law.values(), law.units))
+        """The law's values in integration units (each scaled by the unit of its field)."""
+        return tuple(self.from_si(v, u) for v, u in zip(law.values(), law.units))
 
 
 @dataclass
@@ -108,6 +191,12 @@ class Modes:
     torque_sign: float = 1.0
     firing: float = 0.0
 
+    def values(self, layout: Layout) -> dict[str, float]:
+        """The values of a controller's mode parameters (``layout``: its ``modes``), by name [SI]."""
+        known = {"w_linear": self.w_linear, "saturated_torque": self.saturated_torque,
+                 "torque_sign": self.torque_sign, "firing": self.firing, "firing_abs": abs(self.firing)}
+        return {name: known[name] for name in layout.names}
+
 
 @dataclass(frozen=True)
 class EventSpec:
@@ -116,6 +205,11 @@ class EventSpec:
     name: str
     function: Callable[[Any, Any, Sequence[Any], Sequence[Any]], Any]
     direction: str = "any"  # "any", "increasing", "decreasing"
+
+
+def _argument_names(function: Callable[..., Any]) -> tuple[str, ...]:
+    """The names of a generated function's arguments after the first (its parameters)."""
+    return tuple(inspect.signature(function).parameters)[1:]
 
 
 class PhaseSystem:
@@ -132,113 +226,153 @@ class PhaseSystem:
     has_deployer : bool
         Whether the tension is held between the deployer's limits.
     attitude_type : type of AttitudeControl or None
+    model : Layout, optional
+        The model-parameter block (default: the form's, :data:`tethersim.model.MODEL_PARAMETERS`).
+        Its values are taken from the ``Parameters`` by name; the equations read theirs by
+        name from it, so a block with more names (a model being extended) keeps them apart.
+    equations : Equations, optional
+        The equations (default: the generated ones of the formulation and form).
+
+    Attributes
+    ----------
+    state : Layout
+        The state as integrated.
+    variables : Layout
+        The integrated variables: the state, then the quadratures.
+    parameters : Layout
+        The runtime parameters, block by block (names ``"<block>.<name>"``).
     """
 
     def __init__(self, formulation: str, form: str, law_type: type[TensionLaw],
                  ends: tuple[tuple[str, str], ...] = (), has_deployer: bool = False,
-                 attitude_type: type[AttitudeControl] | None = None) -> None:
+                 attitude_type: type[AttitudeControl] | None = None, *, model: Layout | None = None,
+                 equations: Equations | None = None) -> None:
         self.formulation = formulation
         self.form = form
         self.law_type = law_type
         self.ends = tuple(ends)
         self.has_deployer = has_deployer
         self.attitude_type = attitude_type
-        self.equations = equations(formulation, form)
+        self.equations = equations if equations is not None else model_equations(formulation, form)
         self._torque_accelerations = getattr(gen, f"{formulation}_{form}_torque_accelerations")
-        self.n_model_pars = {"elliptic": 8, "circular": 8, "dimensionless": 5}[form]
-        self.n_base = 10 if form == "elliptic" else 6
-        self.n_state = self.n_base + 1 + (3 if attitude_type is not None else 0)
-        self.offset = STATE_OFFSET[form]
-        k = self.n_model_pars
-        self._fixed = {name: k + i for i, name in enumerate(FIXED_PARS)}
-        self._attitude_start = k + len(FIXED_PARS)
-        n_attitude = 0
+        self.state = self.equations.state
+        self.model = model if model is not None else MODEL_PARAMETERS[form]
+        self.variables = integrated_variables(form, attitude_type is not None)
+        self.n_base = len(self.state)
+        self.n_state = len(self.variables)
+        blocks = {"model": self.model, "fixed": FIXED_PARS, "deployer": Deployer.layout()}
         if attitude_type is not None:
-            n_attitude = len(attitude_type.parameter_names()) + len(ATTITUDE_MODE_PARS[attitude_type.name])
-        self._ends_start = self._attitude_start + n_attitude
-        self._law_start = self._ends_start + len(self.ends)
+            blocks["attitude"] = attitude_type.layout()
+            blocks["attitude_modes"] = attitude_type.modes
+        blocks["ends"] = Layout(tuple(f"end_{i}" for i in range(len(self.ends))),
+                                tuple(END_QUANTITIES[quantity] for quantity, _ in self.ends))
+        blocks["law"] = law_type.layout()
+        self.parameters = Layout.concatenate(blocks)
+        # The offset table: every runtime parameter by name, resolved once.
+        at = self._at = self.parameters.indices
+        self._model_at = [at[f"model.{name}"] for name in self.equations.parameters.names]
+        self._law = self.parameters.slice("law")
+        self._attitude = self.parameters.slice("attitude") if attitude_type is not None else slice(0, 0)
+        reduced_mass = gen.dimensionless_reduced_mass if form == "dimensionless" else gen.reduced_mass
+        self._reduced_mass = reduced_mass
+        self._reduced_mass_at = [at[f"model.{name}"] for name in _argument_names(reduced_mass)]
+        quantity = self.parameters.quantity_index
+        self._rho = quantity("model.rho")
+        self._Delta = quantity("model.Delta")
+        self._m2 = quantity("model.m2")
+        self._m1_0 = at.get("model.m1_0")  # not in the dimensionless block, where m = 1
+        # The state by quantity (lam is l in the dimensionless form) and the derivative of each
+        # component: the next component for a coordinate, an acceleration for a rate.
+        self._y = {q: i for i, q in enumerate(self.state.quantities)}
+        outputs = self.equations.outputs
+        self._derivatives = [(True, outputs.quantity_index(f"{q.removesuffix('_dot')}_ddot")) if q.endswith("_dot")
+                             else (False, self.state.quantity_index(f"{q}_dot")) for q in self.state.quantities]
+        self._l_ddot = outputs.quantity_index("l_ddot")
 
     def signature(self) -> tuple:
         """What the compiled code depends on (besides the formulation and form)."""
         attitude = self.attitude_type.name if self.attitude_type is not None else "none"
-        return (self.law_type.__name__, self.ends, self.has_deployer, attitude)
+        equations_of = tuple(f"{f.__module__}.{f.__qualname__}" for f in
+                             (self.equations.accelerations, self.equations.tension_for_length_acceleration))
+        return (self.law_type.__name__, self.ends, self.has_deployer, attitude, self.model.names, equations_of)
 
     # -- parameters -----------------------------------------------------------------
 
     def model_parameters(self, params: Parameters, omega: float, length_scale: float) -> tuple[float, ...]:
-        """Model parameters of the form, in integration units."""
-        if self.form == "elliptic":
-            return params.as_tuple()
-        if self.form == "circular":
-            return params.as_tuple()[:-1] + (omega,)
+        """Model parameters of the form, in integration units, in the order of :attr:`model`."""
+        if self.form != "dimensionless":
+            return params.block(self.model, {"omega": omega})
         m = params.total_mass
-        return (params.m2 / m, params.rho * length_scale / m, params.Iz / (m * length_scale**2),
-                (params.Ix - params.Iy) / params.Iz, params.Delta / length_scale)
+        return params.block(self.model, {
+            "m2_bar": params.m2 / m, "rho_bar": params.rho * length_scale / m, "j_z": params.Iz / (m * length_scale**2),
+            "kappa": (params.Ix - params.Iy) / params.Iz, "delta": params.Delta / length_scale})
 
     def parameter_vector(self, params: Parameters, omega: float, omega_ref: float, scaling: Scaling,
                          law: TensionLaw, modes: Modes, minimum_length: float, *, exit_reference: bool = False,
-                         deployer: Any = None, attitude: AttitudeControl | None = None,
+                         deployer: Deployer | None = None, attitude: AttitudeControl | None = None,
                          end_values: Sequence[float] = (), phase_start: float = 0.0) -> list[float]:
-        """All runtime parameters, in integration units (``end_values`` and ``phase_start`` in SI)."""
-        weights = {"law": (1.0, 0.0, 0.0), "floor": (0.0, 1.0, 0.0), "ceiling": (0.0, 0.0, 1.0),
-                   "clipped": (0.0, 0.0, 0.0)}[modes.tension]
-        if deployer is not None:
-            limits = (deployer.floor_tension / scaling.factor("N"),
-                      deployer.floor_rate_coefficient / scaling.factor("N s2 m-2"),
-                      deployer.maximum_braking / scaling.factor("N"))
-        else:
-            limits = (0.0, 0.0, 0.0)
-        out = [*self.model_parameters(params, omega, scaling.length), omega_ref * scaling.time, *weights,
-               minimum_length / scaling.length, 1.0 if exit_reference else 0.0, *limits, phase_start / scaling.time]
+        """All runtime parameters, in integration units (``end_values`` and ``phase_start`` in SI).
+
+        Built by name (:attr:`parameters`); each value is scaled by the unit of its layout.
+        """
+        w_demand, w_floor, w_ceiling = TENSION_WEIGHTS[modes.tension]
+        blocks: dict[str, dict[str, Any]] = {
+            "model": dict(zip(self.model.names, self.model_parameters(params, omega, scaling.length))),
+            "fixed": {"omega_ref": omega_ref, "w_demand": w_demand, "w_floor": w_floor, "w_ceiling": w_ceiling,
+                      "minimum_length": minimum_length, "exit_reference": 1.0 if exit_reference else 0.0,
+                      "phase_start": phase_start},
+            "deployer": (Deployer.layout().values(deployer.values()) if deployer is not None
+                         else dict.fromkeys(Deployer.layout().names, 0.0)),
+        }
         if self.attitude_type is not None:
             assert attitude is not None
-            out += [v / scaling.factor(u) for v, u in zip(attitude.values(), attitude.units)]
-            if self.attitude_type.name == "pd":
-                out += [modes.w_linear, modes.saturated_torque / scaling.factor("N m"), modes.torque_sign]
-            else:
-                out += [modes.firing, abs(modes.firing)]
-        unit = {"length": "m", "duration": "s", "angle": "rad", "length_rate": "m/s", "spacecraft_angle": "rad",
-                "time": "s"}
-        for (quantity, _), value in zip(self.ends, end_values, strict=True):
-            out.append(value / scaling.factor(unit[quantity]))
-        out += list(scaling.law_values(law))
-        return out
+            blocks["attitude"] = attitude.layout().values(attitude.values())
+            blocks["attitude_modes"] = modes.values(self.attitude_type.modes)
+        blocks["ends"] = {f"end_{i}": value for i, value in enumerate(end_values)}
+        if len(blocks["ends"]) != len(self.ends):
+            raise ValueError(f"{len(end_values)} end values for {len(self.ends)} ends")
+        blocks["law"] = law.layout().values(law.values())
+        values = {f"{block}.{name}": value for block, items in blocks.items() for name, value in items.items()}
+        return [scaling.from_si(value, unit) for value, unit in zip(self.parameters.vector(values), self.parameters.units)]
+
+    def model_values(self, pars: Sequence[Any]) -> dict[str, Any]:
+        """The model block of a runtime-parameter vector, by name."""
+        return {name: pars[self._at[f"model.{name}"]] for name in self.model.names}
 
     # -- pieces of the right-hand side --------------------------------------------------
 
+    def _model_pars(self, pars: Sequence[Any]) -> list[Any]:
+        """The parameters of the equations, picked by name from the runtime parameters."""
+        return [pars[i] for i in self._model_at]
+
     def _context(self, t: Any, state: Sequence[Any], pars: Sequence[Any]) -> LawContext:
-        o = self.offset
-        l, l_dot = state[o], state[o + 1]
-        if self.form == "dimensionless":
-            m_star = gen.dimensionless_reduced_mass(l, pars[0], pars[1])
-        else:
-            m_star = gen.reduced_mass(l, *pars[:3])
-        return LawContext(t=t, l=l, l_dot=l_dot, m_star=m_star, omega=pars[self._fixed["omega_ref"]],
-                          phi=state[o + 2], phi_dot=state[o + 3], phase_time=t - pars[self._fixed["phase_start"]])
+        y, at = self._y, self._at
+        l, l_dot = state[y["l"]], state[y["l_dot"]]
+        m_star = self._reduced_mass(l, *(pars[i] for i in self._reduced_mass_at))
+        return LawContext(t=t, l=l, l_dot=l_dot, m_star=m_star, omega=pars[at["fixed.omega_ref"]],
+                          phi=state[y["phi"]], phi_dot=state[y["phi_dot"]], phase_time=t - pars[at["fixed.phase_start"]])
 
     def _flux(self, state: Sequence[Any], pars: Sequence[Any]) -> Any:
         """``rho l_dot^2 / 2`` in integration units (exit minus Lagrangian tension)."""
-        rho = pars[1] if self.form == "dimensionless" else pars[2]
-        return momentum_flux(rho, state[self.offset + 1])
+        return momentum_flux(pars[self._rho], state[self._y["l_dot"]])
 
     def _law_output(self, ns: Any, t: Any, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
         """``(demand, programmed l_ddot or None)``: the Lagrangian tension the law asks for."""
-        model_pars = list(pars[: self.n_model_pars])
-        value = self.law_type.expression(ns, self._context(t, state, pars), list(pars[self._law_start:]))
+        value = self.law_type.expression(ns, self._context(t, state, pars), list(pars[self._law]))
         if self.law_type.kind == "length":
-            return self.equations.tension_for_length_acceleration(list(state), model_pars, value, ns), value
-        exit_weight = pars[self._fixed["exit_reference"]]
+            return self.equations.tension_for_length_acceleration(list(state), self._model_pars(pars), value, ns), value
+        exit_weight = pars[self._at["fixed.exit_reference"]]
         if isinstance(exit_weight, float) and exit_weight == 0.0:
             return value, None  # evaluated on numbers: a Lagrangian law has no flux term to subtract
         return value - exit_weight * self._flux(state, pars), None
 
     def limits(self, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
         """The deployer's floor and ceiling as Lagrangian tensions (integration units)."""
-        f = self._fixed
-        l_dot = state[self.offset + 1]
+        at = self._at
+        l_dot = state[self._y["l_dot"]]
         flux = self._flux(state, pars)
-        floor = pars[f["floor_tension"]] + pars[f["floor_rate_coefficient"]] * l_dot * l_dot - flux
-        return floor, floor + pars[f["maximum_braking"]]
+        floor = pars[at["deployer.floor_tension"]] + pars[at["deployer.floor_rate_coefficient"]] * l_dot * l_dot - flux
+        return floor, floor + pars[at["deployer.maximum_braking"]]
 
     def demand(self, ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
         """The Lagrangian tension the law asks for, before any limit (integration units)."""
@@ -248,33 +382,35 @@ class PhaseSystem:
         """The Lagrangian tension applied in the current modes (integration units)."""
         return self._tension_and_programme(ns, t, y[: self.n_base], pars)[0]
 
-    def _tension_and_programme(self, ns: Any, t: Any, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
-        f = self._fixed
-        demand, programme = self._law_output(ns, t, state, pars)
-        tension = pars[f["w_demand"]] * demand
+    def _held(self, demand: Any, state: Sequence[Any], pars: Sequence[Any]) -> Any:
+        """The demand weighted by the tension mode, plus the deployer's limits in theirs."""
+        at = self._at
+        tension = pars[at["fixed.w_demand"]] * demand
         if self.has_deployer:
             floor, ceiling = self.limits(state, pars)
-            tension = tension + pars[f["w_floor"]] * floor + pars[f["w_ceiling"]] * ceiling
-        return tension, programme
+            tension = tension + pars[at["fixed.w_floor"]] * floor + pars[at["fixed.w_ceiling"]] * ceiling
+        return tension
+
+    def _tension_and_programme(self, ns: Any, t: Any, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
+        demand, programme = self._law_output(ns, t, state, pars)
+        return self._held(demand, state, pars), programme
 
     def _beta(self, state: Sequence[Any]) -> tuple[Any, Any]:
-        o = self.offset
-        return state[o + 2] + state[o + 4], state[o + 3] + state[o + 5]
+        y = self._y
+        return state[y["phi"]] + state[y["alpha"]], state[y["phi_dot"]] + state[y["alpha_dot"]]
 
     def torque(self, y: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
         """``(M_c, |M_c|)`` of the controller in the current modes (integration units; 0 without one)."""
         if self.attitude_type is None:
             return 0.0, 0.0
+        at = self._at
         beta, beta_dot = self._beta(y)
-        a = self._attitude_start
-        values = list(pars[a:a + len(self.attitude_type.parameter_names())])
-        modes = list(pars[a + len(values):self._ends_start])
         if self.attitude_type is PDAttitudeControl:
-            w_linear, saturated, sign = modes
-            m = w_linear * PDAttitudeControl.command(beta, beta_dot, values) + saturated
-            return m, sign * m
-        firing, firing_abs = modes
-        return firing * values[0], firing_abs * values[0]
+            m = (pars[at["attitude_modes.w_linear"]] * PDAttitudeControl.command(beta, beta_dot, list(pars[self._attitude]))
+                 + pars[at["attitude_modes.saturated_torque"]])
+            return m, pars[at["attitude_modes.torque_sign"]] * m
+        torque = pars[at["attitude.torque"]]
+        return pars[at["attitude_modes.firing"]] * torque, pars[at["attitude_modes.firing_abs"]] * torque
 
     def right_hand_side(self, ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any],
                         tension_override: Any = None) -> list[Any]:
@@ -284,27 +420,22 @@ class PhaseSystem:
         outside the namespace); the modes still apply.
         """
         state = list(y[: self.n_base])
-        model_pars = list(pars[: self.n_model_pars])
-        f = self._fixed
+        model_pars = self._model_pars(pars)
         if tension_override is None:
             tension, programme = self._tension_and_programme(ns, t, state, pars)
         else:
-            tension, programme = pars[f["w_demand"]] * tension_override, None
-            if self.has_deployer:
-                floor, ceiling = self.limits(state, pars)
-                tension = tension + pars[f["w_floor"]] * floor + pars[f["w_ceiling"]] * ceiling
+            tension, programme = self._held(tension_override, state, pars), None
         acc = list(self.equations.accelerations(state, model_pars, tension, ns))
         torque, torque_abs = self.torque(y, pars)
         if self.attitude_type is not None:
             acc = [a + b for a, b in zip(acc, self._torque_accelerations(state, model_pars, torque, ns))]
         if programme is not None:
             # The programme's tension gives exactly its l_ddot; use it to avoid round-off drift.
-            w = pars[f["w_demand"]]
-            acc[-3] = w * programme + (1.0 - w) * acc[-3]
-        out: list[Any] = []
-        for rate, a in zip(state[1::2], acc):
-            out += [rate, a]
-        out.append(self.power(state, model_pars, tension, ns))
+            w = pars[self._at["fixed.w_demand"]]
+            i = self._l_ddot
+            acc[i] = w * programme + (1.0 - w) * acc[i]
+        out: list[Any] = [acc[i] if is_acceleration else state[i] for is_acceleration, i in self._derivatives]
+        out.append(self.power(state, pars, tension, ns))
         if self.attitude_type is not None:
             out += [torque, torque_abs, self.torque_power(state, torque)]
         return out
@@ -313,20 +444,24 @@ class PhaseSystem:
         """Power of the control torque's generalised forces (``Q_theta = Q_phi = Q_alpha = M_c``),
         in integration units: ``M_c`` times the body's absolute rate (its rate relative to the
         orbital frame on a circular orbit, where the energy is the Jacobi integral)."""
-        o = self.offset
-        rate = state[o + 3] + state[o + 5]
-        if self.form == "elliptic":
-            rate = state[3] + rate
+        y = self._y
+        rate = state[y["phi_dot"]] + state[y["alpha_dot"]]
+        if "theta_dot" in y:
+            rate = state[y["theta_dot"]] + rate
         return torque * rate
 
-    def power(self, state: list[Any], model_pars: list[Any], tension: Any, ns: Any) -> Any:
-        """Power of the tension's generalised forces (integration units)."""
-        o = self.offset
-        l, l_dot, phi, phi_dot, alpha, alpha_dot = state[o:o + 6]
-        delta = model_pars[4] if self.form == "dimensionless" else model_pars[6]
-        full = [1.0, 0.0, 0.0, 0.0, l, l_dot, phi, phi_dot, alpha, alpha_dot]
-        placeholder = [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, delta, 1.0]
-        return getattr(gen, f"{self.formulation}_tension_power")(full, placeholder, tension, ns)
+    def power(self, state: Sequence[Any], pars: Sequence[Any], tension: Any, ns: Any) -> Any:
+        """Power of the tension's generalised forces (integration units).
+
+        The generated power of the elliptic form, on the tether part of the state; it depends
+        on the parameters through ``Delta`` alone, the others are placeholders.
+        """
+        y = self._y
+        full = {"r": 1.0, "r_dot": 0.0, "theta": 0.0, "theta_dot": 0.0}
+        full |= {name: state[y[name]] for name in CIRCULAR_STATE.names}
+        placeholder = dict.fromkeys(ELLIPTIC_MODEL.names, 1.0) | {"rho": 0.0, "Delta": pars[self._Delta]}
+        return getattr(gen, f"{self.formulation}_tension_power")(
+            ELLIPTIC_STATE.vector(full), ELLIPTIC_MODEL.vector(placeholder), tension, ns)
 
     # -- events -------------------------------------------------------------------------
 
@@ -341,7 +476,7 @@ class PhaseSystem:
         (thruster switching function crosses ``+-on_angle``, ``+-off_angle``). Then one
         ``end_<i>`` per phase end, then the domain limits.
         """
-        f = self._fixed
+        at = self._at
         specs: list[EventSpec] = []
         if self.has_deployer:
             def minus_limit(i: int) -> Callable:
@@ -351,42 +486,44 @@ class PhaseSystem:
             specs += [EventSpec("demand_floor", minus_limit(0)), EventSpec("demand_ceiling", minus_limit(1))]
         elif self.law_type.can_change_sign:
             specs.append(EventSpec("tension_zero", lambda ns, t, y, pars: self.demand(ns, t, y, pars)))
+        values = self._attitude
         if self.attitude_type is PDAttitudeControl:
-            a = self._attitude_start
+            limit, sign = at["attitude.maximum_torque"], at["attitude_modes.torque_sign"]
 
             def command(y: Sequence[Any], pars: Sequence[Any]) -> Any:
                 beta, beta_dot = self._beta(y)
-                return PDAttitudeControl.command(beta, beta_dot, list(pars[a:a + 4]))
-            specs += [EventSpec("torque_upper", lambda ns, t, y, pars: command(y, pars) - pars[a + 2]),
-                      EventSpec("torque_lower", lambda ns, t, y, pars: command(y, pars) + pars[a + 2]),
+                return PDAttitudeControl.command(beta, beta_dot, list(pars[values]))
+            specs += [EventSpec("torque_upper", lambda ns, t, y, pars: command(y, pars) - pars[limit]),
+                      EventSpec("torque_lower", lambda ns, t, y, pars: command(y, pars) + pars[limit]),
                       # Signed by the mode's torque_sign and located only when decreasing: the
                       # crossing that flips the sign, never the touch at a restart (a command
                       # that starts at zero, or the crossing just handled).
-                      EventSpec("torque_zero", lambda ns, t, y, pars: pars[a + 6] * command(y, pars), "decreasing")]
+                      EventSpec("torque_zero", lambda ns, t, y, pars: pars[sign] * command(y, pars), "decreasing")]
         elif self.attitude_type is ThrusterAttitudeControl:
-            a = self._attitude_start
+            on, off = at["attitude.on_angle"], at["attitude.off_angle"]
 
             def switching(y: Sequence[Any], pars: Sequence[Any]) -> Any:
                 beta, beta_dot = self._beta(y)
-                return ThrusterAttitudeControl.switching(beta, beta_dot, list(pars[a:a + 5]))
-            specs += [EventSpec("upper_on", lambda ns, t, y, pars: switching(y, pars) - pars[a + 1]),
-                      EventSpec("lower_on", lambda ns, t, y, pars: switching(y, pars) + pars[a + 1]),
-                      EventSpec("upper_off", lambda ns, t, y, pars: switching(y, pars) - pars[a + 2]),
-                      EventSpec("lower_off", lambda ns, t, y, pars: switching(y, pars) + pars[a + 2])]
-        o = self.offset
+                return ThrusterAttitudeControl.switching(beta, beta_dot, list(pars[values]))
+            specs += [EventSpec("upper_on", lambda ns, t, y, pars: switching(y, pars) - pars[on]),
+                      EventSpec("lower_on", lambda ns, t, y, pars: switching(y, pars) + pars[on]),
+                      EventSpec("upper_off", lambda ns, t, y, pars: switching(y, pars) - pars[off]),
+                      EventSpec("lower_off", lambda ns, t, y, pars: switching(y, pars) + pars[off])]
+        i_l, i_l_dot, i_phi, i_alpha = (self._y[q] for q in ("l", "l_dot", "phi", "alpha"))
         quantity_of = {
-            "length": lambda t, y: y[o],
+            "length": lambda t, y: y[i_l],
             "duration": lambda t, y: t,
-            "angle": lambda t, y: y[o + 2],
-            "length_rate": lambda t, y: y[o + 1],
-            "spacecraft_angle": lambda t, y: y[o + 2] + y[o + 4],
+            "angle": lambda t, y: y[i_phi],
+            "length_rate": lambda t, y: y[i_l_dot],
+            "spacecraft_angle": lambda t, y: y[i_phi] + y[i_alpha],
             "time": lambda t, y: t,  # time since the start of the run
         }
+        phase_start = at["fixed.phase_start"]
         for i, (quantity, direction) in enumerate(self.ends):
-            k = self._ends_start + i
+            k = at[f"ends.end_{i}"]
             if quantity == "duration":
                 def g(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], k: int = k) -> Any:
-                    return t - pars[f["phase_start"]] - pars[k]
+                    return t - pars[phase_start] - pars[k]
                 specs.append(EventSpec(f"end_{i}", g, "increasing"))
             else:
                 value_of = quantity_of[quantity]
@@ -403,52 +540,47 @@ class PhaseSystem:
 
         ``retracted``: ``l - minimum_length`` (reeled in to the minimum length).
         ``mass_exhausted``: the spacecraft mass ``m1 = m1_0 - rho l`` (all of its mass paid
-        out as tether, the model's own limit; never for a massless tether).
+        out as tether, the model's own limit; never for a massless tether); in the
+        dimensionless form ``m1 / m = 1 - m2_bar - rho_bar lam``.
         """
-        l = y[self.offset]
-        minimum_length = pars[self._fixed["minimum_length"]]
-        if self.form == "dimensionless":
-            return [l - minimum_length, 1.0 - pars[0] - pars[1] * l]
-        return [l - minimum_length, pars[0] - pars[2] * l]
+        l = y[self._y["l"]]
+        minimum_length = pars[self._at["fixed.minimum_length"]]
+        if self._m1_0 is None:
+            return [l - minimum_length, 1.0 - pars[self._m2] - pars[self._rho] * l]
+        return [l - minimum_length, pars[self._m1_0] - pars[self._rho] * l]
 
     # -- conversions ----------------------------------------------------------------
 
     def initial_vector(self, orbit_state: Sequence[float], tether_state: Sequence[float], scaling: Scaling) -> list[float]:
-        """Integrated variables at the start from SI orbit ``(r, r_dot, theta, theta_dot)`` and tether states."""
-        l, l_dot, phi, phi_dot, alpha, alpha_dot = tether_state
-        quadratures = [0.0] * (self.n_state - self.n_base)
-        if self.form == "elliptic":
-            return [*orbit_state, l, l_dot, phi, phi_dot, alpha, alpha_dot, *quadratures]
-        T, L = scaling.time, scaling.length
-        return [l / L, l_dot * T / L, phi, phi_dot * T, alpha, alpha_dot * T, *quadratures]
+        """Integrated variables at the start from the SI orbit state (the ``orbit`` part of the
+        elliptic state: ``r, r_dot, theta, theta_dot``) and tether state (``tether`` part:
+        ``l, l_dot, phi, phi_dot, alpha, alpha_dot``); the quadratures start at zero."""
+        si = ELLIPTIC_STATE.part("orbit").values(orbit_state) | ELLIPTIC_STATE.part("tether").values(tether_state)
+        state = [scaling.from_si(si[q], SI_UNITS[q]) for q in self.state.quantities]
+        return state + [0.0] * (self.n_state - self.n_base)
 
     def to_si(self, times: np.ndarray, ys: np.ndarray, orbit_radius: float, omega: float,
               scaling: Scaling) -> tuple[np.ndarray, ...]:
-        """Times [s], full SI states (n, 10), work [J], angular impulse and impulse used [N m s],
-        work of the control torque [J]."""
+        """Times [s], full SI states (n, 10) in the elliptic layout, work [J], angular impulse
+        and impulse used [N m s], work of the control torque [J]."""
         ys = np.atleast_2d(ys)
         n = ys.shape[0]
         t_si = np.asarray(times, dtype=float) * scaling.time
-        nb = self.n_base
-        work = ys[:, nb] * scaling.work
-        impulse_scale = scaling.factor("N m s")
-        if self.attitude_type is not None:
-            angular, used = ys[:, nb + 1] * impulse_scale, ys[:, nb + 2] * impulse_scale
-            control_work = ys[:, nb + 3] * scaling.work
-        else:
-            angular, used, control_work = np.zeros(n), np.zeros(n), np.zeros(n)
-        if self.form == "elliptic":
-            return t_si, ys[:, :10], work, angular, used, control_work  # a view: the SI state as integrated
-        T, L = scaling.time, scaling.length
-        full = np.empty((n, 10))
-        full[:, 0] = orbit_radius
-        full[:, 1] = 0.0
-        full[:, 2] = omega * t_si
-        full[:, 3] = omega
-        full[:, 4] = ys[:, 0] * L
-        full[:, 5] = ys[:, 1] * L / T
-        full[:, 6] = ys[:, 2]
-        full[:, 7] = ys[:, 3] / T
-        full[:, 8] = ys[:, 4]
-        full[:, 9] = ys[:, 5] / T
-        return t_si, full, work, angular, used, control_work
+        variables = self.variables
+
+        def quadrature(quantity: str) -> np.ndarray:
+            if quantity not in variables.quantities:
+                return np.zeros(n)
+            return scaling.to_si(ys[:, variables.quantity_index(quantity)], SI_UNITS[quantity])
+
+        quadratures = [quadrature(q) for q in QUADRATURES.quantities]
+        if self.state == ELLIPTIC_STATE:
+            return t_si, ys[:, variables.slice("state")], *quadratures  # a view: the SI state as integrated
+        full = np.empty((n, len(ELLIPTIC_STATE)))
+        given = {"r": orbit_radius, "r_dot": 0.0, "theta": omega * t_si, "theta_dot": omega}  # the circular orbit
+        for name in ELLIPTIC_STATE.names:
+            if name in given:
+                full[:, ELLIPTIC_STATE.index(name)] = given[name]
+            else:
+                full[:, ELLIPTIC_STATE.index(name)] = scaling.to_si(ys[:, variables.quantity_index(name)], SI_UNITS[name])
+        return t_si, full, *quadratures

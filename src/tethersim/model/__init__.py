@@ -27,15 +27,30 @@ import numpy as np
 
 from tethersim.model import _generated as gen
 from tethersim.model import paper as _paper
+from tethersim.model._layouts import (
+    ACCELERATIONS,
+    ELLIPTIC_MODEL,
+    ELLIPTIC_STATE,
+    FORMS,
+    FORMULATIONS,
+    MODEL_PARAMETERS,
+    STATES,
+)
+from tethersim.model.layout import Layout, LayoutError
 from tethersim.model.parameters import CENTRAL_BODIES, CentralBody, ParameterError, Parameters
 
 __all__ = [
+    "ACCELERATIONS",
     "CENTRAL_BODIES",
     "FORMS",
     "FORMULATIONS",
+    "MODEL_PARAMETERS",
     "OUTPUT_METADATA",
+    "STATES",
     "CentralBody",
     "Equations",
+    "Layout",
+    "LayoutError",
     "ParameterError",
     "Parameters",
     "accelerations",
@@ -45,8 +60,6 @@ __all__ = [
     "positions_orbital",
 ]
 
-FORMULATIONS = ("paper", "corrected", "coupled")
-FORMS = ("elliptic", "circular", "dimensionless")
 
 
 @dataclass(frozen=True)
@@ -59,12 +72,26 @@ class Equations:
         ``(state, params, tension, ns) -> tuple`` of second derivatives.
     tension_for_length_acceleration : callable
         ``(state, params, l_ddot, ns) -> P``: the tension a length programme needs.
+    state, parameters, outputs : Layout
+        What the functions take and return: the state and the model-parameter block of the
+        form, in the order they unpack them, and the accelerations in the order they return them.
     """
 
     formulation: str
     form: str
     accelerations: Callable[..., tuple[Any, ...]]
     tension_for_length_acceleration: Callable[..., Any]
+    state: Layout | None = None
+    parameters: Layout | None = None
+    outputs: Layout | None = None
+
+    def __post_init__(self) -> None:
+        if self.form in STATES:
+            defaults = {"state": STATES[self.form], "parameters": MODEL_PARAMETERS[self.form],
+                        "outputs": ACCELERATIONS[self.form]}
+            for name, layout in defaults.items():
+                if getattr(self, name) is None:
+                    object.__setattr__(self, name, layout)
 
 
 def equations(formulation: str, form: str) -> Equations:
@@ -109,9 +136,11 @@ def accelerations(formulation: str, state: Sequence[float], params: Parameters, 
     >>> len(accelerations("coupled", state, p, tension=1.0))
     5
     """
-    if len(state) != 10:
-        raise ValueError(f"state has {len(state)} components: expected 10 (r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot)")
-    return tuple(float(a) for a in equations(formulation, "elliptic").accelerations(list(state), params.as_tuple(), tension, math))
+    if len(state) != len(ELLIPTIC_STATE):
+        raise ValueError(f"state has {len(state)} components: expected {len(ELLIPTIC_STATE)} "
+                         f"({', '.join(ELLIPTIC_STATE.names)})")
+    eq = equations(formulation, "elliptic")
+    return tuple(float(a) for a in eq.accelerations(list(state), params.block(eq.parameters), tension, math))
 
 
 def circular_accelerations(formulation: str, state: Sequence[float], params: Parameters, radius: float,
@@ -120,10 +149,11 @@ def circular_accelerations(formulation: str, state: Sequence[float], params: Par
 
     ``state`` is ``[l, l_dot, phi, phi_dot, alpha, alpha_dot]`` in SI units, ``tension`` in N.
     """
-    if len(state) != 6:
-        raise ValueError(f"state has {len(state)} components: expected 6 (l, l_dot, phi, phi_dot, alpha, alpha_dot)")
-    circular = params.as_tuple()[:-1] + (math.sqrt(params.mu / radius**3),)
-    return tuple(float(a) for a in equations(formulation, "circular").accelerations(list(state), circular, tension, math))
+    eq = equations(formulation, "circular")
+    if len(state) != len(eq.state):
+        raise ValueError(f"state has {len(state)} components: expected {len(eq.state)} ({', '.join(eq.state.names)})")
+    circular = params.block(eq.parameters, {"omega": math.sqrt(params.mu / radius**3)})
+    return tuple(float(a) for a in eq.accelerations(list(state), circular, tension, math))
 
 
 #: Units and long names of the derived outputs.
@@ -159,7 +189,7 @@ def positions_orbital(state: Sequence[Any], params: Parameters, ns: Any = np) ->
         ``(x_spacecraft, y_spacecraft, x_end, y_end)`` [m] from the system's centre of mass, x up
         the local vertical, y along the orbital motion (generated from the model's geometry).
     """
-    return tuple(gen.positions_orbital(list(state), params.as_tuple(), ns))
+    return tuple(gen.positions_orbital(list(state), params.block(ELLIPTIC_MODEL), ns))
 
 
 def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params: Parameters,
@@ -184,10 +214,12 @@ def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params
     """
     state = np.asarray(state, dtype=float)
     columns = list(state.T)
-    p = params.as_tuple()
+    column = {name: columns[i] for name, i in ELLIPTIC_STATE.indices.items()}
+    p = params.block(ELLIPTIC_MODEL)
     if orbit_kind == "circular":
-        omega = np.sqrt(params.mu / state[:, 0] ** 3)
-        energy = getattr(gen, f"{formulation}_jacobi_integral")(columns[4:], p[:-1] + (omega,), np)
+        omega = np.sqrt(params.mu / column["r"] ** 3)
+        circular = params.block(MODEL_PARAMETERS["circular"], {"omega": omega})
+        energy = getattr(gen, f"{formulation}_jacobi_integral")([column[n] for n in STATES["circular"]], circular, np)
     else:
         energy = getattr(gen, f"{formulation}_energy")(columns, p, np)
     x_sc, y_sc, x_end, y_end = positions_orbital(columns, params)
@@ -197,7 +229,7 @@ def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params
         "tension_power": getattr(gen, f"{formulation}_tension_power")(columns, p, tension, np),
         "tension_moment": getattr(gen, f"{formulation}_tension_moment")(columns, p, tension, np),
         "gravity_gradient_moment": getattr(gen, f"{formulation}_gravity_gradient_moment")(columns, p, np),
-        "spacecraft_vertical_angle": state[:, 6] + state[:, 8],
+        "spacecraft_vertical_angle": column["phi"] + column["alpha"],
         "x_spacecraft_orbital": x_sc,
         "y_spacecraft_orbital": y_sc,
         "x_end_orbital": x_end,

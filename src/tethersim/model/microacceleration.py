@@ -47,6 +47,7 @@ import numpy as np
 
 from tethersim.model import _generated as gen
 from tethersim.model import equations
+from tethersim.model._layouts import ELLIPTIC_ACCELERATIONS, ELLIPTIC_MODEL, ELLIPTIC_STATE
 from tethersim.model.parameters import Parameters
 
 __all__ = [
@@ -107,19 +108,22 @@ def trajectory_accelerations(state: np.ndarray, params: Parameters, tension: np.
     n = state.shape[0]
     tension = np.broadcast_to(np.asarray(tension, dtype=float), (n,))
     columns = list(state.T)
-    p = params.as_tuple()
     torque = np.zeros(n) if control_torque is None else np.broadcast_to(np.asarray(control_torque, dtype=float), (n,))
     if orbit_kind == "elliptic":
+        p = params.block(ELLIPTIC_MODEL)
         acc = equations(formulation, "elliptic").accelerations(columns, p, tension, np)
         extra = getattr(gen, f"{formulation}_elliptic_torque_accelerations")(columns, p, torque, np)
     elif orbit_kind == "circular":
-        omega = np.sqrt(params.mu / state[:, 0] ** 3)
-        circular_params = p[:-1] + (omega,)
-        l_ddot, phi_ddot, alpha_ddot = equations(formulation, "circular").accelerations(
-            columns[4:], circular_params, tension, np)
-        acc = (0.0, 0.0, l_ddot, phi_ddot, alpha_ddot)
-        extra = (0.0, 0.0, *getattr(gen, f"{formulation}_circular_torque_accelerations")(
-            columns[4:], circular_params, torque, np))
+        eq = equations(formulation, "circular")
+        column = dict(zip(ELLIPTIC_STATE.names, columns))
+        circular_state = [column[name] for name in eq.state]
+        circular_params = params.block(eq.parameters, {"omega": np.sqrt(params.mu / column["r"] ** 3)})
+        # The orbit's accelerations are zero on a circular orbit; the others by name.
+        circular = dict(zip(eq.outputs.names, eq.accelerations(circular_state, circular_params, tension, np)))
+        torque_part = dict(zip(eq.outputs.names, getattr(gen, f"{formulation}_circular_torque_accelerations")(
+            circular_state, circular_params, torque, np)))
+        acc = tuple(circular.get(name, 0.0) for name in ELLIPTIC_ACCELERATIONS)
+        extra = tuple(torque_part.get(name, 0.0) for name in ELLIPTIC_ACCELERATIONS)
     else:
         raise ValueError(f"orbit_kind = {orbit_kind!r}: expected 'elliptic' or 'circular'")
     return np.column_stack([np.broadcast_to(np.asarray(a, dtype=float) + np.asarray(b, dtype=float), (n,))
@@ -192,13 +196,15 @@ def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Pa
     state = _as_state(state)
     n = state.shape[0]
     accelerations = np.asarray(accelerations, dtype=float)
-    if accelerations.shape != (n, 5):
-        raise ValueError(f"accelerations has shape {accelerations.shape}: expected ({n}, 5) "
-                         "(r_ddot, theta_ddot, l_ddot, phi_ddot, alpha_ddot)")
+    if accelerations.shape != (n, len(ELLIPTIC_ACCELERATIONS)):
+        raise ValueError(f"accelerations has shape {accelerations.shape}: expected ({n}, {len(ELLIPTIC_ACCELERATIONS)}) "
+                         f"({', '.join(ELLIPTIC_ACCELERATIONS.names)})")
     tension = np.broadcast_to(np.asarray(tension, dtype=float), (n,))
     x1, y1 = (float(c) for c in point_body)
-    r, theta_dot, l, phi, phi_dot, alpha, alpha_dot = (state[:, i] for i in (0, 3, 4, 6, 7, 8, 9))
-    theta_ddot, phi_ddot, alpha_ddot = accelerations[:, 1], accelerations[:, 3], accelerations[:, 4]
+    r, theta_dot, l, phi, phi_dot, alpha, alpha_dot = (state[:, ELLIPTIC_STATE.index(name)] for name in
+                                                       ("r", "theta_dot", "l", "phi", "phi_dot", "alpha", "alpha_dot"))
+    theta_ddot, phi_ddot, alpha_ddot = (accelerations[:, ELLIPTIC_ACCELERATIONS.index(name)] for name in
+                                        ("theta_ddot", "phi_ddot", "alpha_ddot"))
     m1 = params.m1_0 - params.rho * l
     beta = phi + alpha
 
@@ -221,7 +227,7 @@ def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Pa
     y_rotation = eps * x1 - w**2 * y1
 
     # Gravity gradient at O1: -G rho = (mu / R^3)(rho - 3 u (u . rho)), u the local vertical at O1.
-    x_sc, y_sc, _, _ = gen.positions_orbital(list(state.T), params.as_tuple(), np)
+    x_sc, y_sc, _, _ = gen.positions_orbital(list(state.T), params.block(ELLIPTIC_MODEL), np)
     x_planet_to_sc = r + x_sc
     y_planet_to_sc = np.broadcast_to(np.asarray(y_sc, dtype=float), (n,))
     distance = np.hypot(x_planet_to_sc, y_planet_to_sc)
@@ -254,7 +260,7 @@ def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Pa
 
 def _as_state(state: np.ndarray) -> np.ndarray:
     state = np.atleast_2d(np.asarray(state, dtype=float))
-    if state.ndim != 2 or state.shape[1] != 10:
-        raise ValueError(f"state has shape {state.shape}: expected (n, 10) "
-                         "(r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot)")
+    if state.ndim != 2 or state.shape[1] != len(ELLIPTIC_STATE):
+        raise ValueError(f"state has shape {state.shape}: expected (n, {len(ELLIPTIC_STATE)}) "
+                         f"({', '.join(ELLIPTIC_STATE.names)})")
     return state

@@ -8,7 +8,12 @@ convenience (`CENTRAL_BODIES`), each entry naming its source.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
+from typing import Any
+
+from tethersim.model._layouts import ELLIPTIC_MODEL
+from tethersim.model.layout import Layout, LayoutError
 
 __all__ = ["CENTRAL_BODIES", "CentralBody", "Parameters", "ParameterError"]
 
@@ -120,8 +125,32 @@ class Parameters:
         return math.inf if self.rho == 0.0 else self.m1_0 / self.rho
 
     def as_tuple(self) -> tuple[float, ...]:
-        """Values in the order ``(m1_0, m2, rho, Ix, Iy, Iz, Delta, mu)`` used by the generated code."""
-        return (self.m1_0, self.m2, self.rho, self.Ix, self.Iy, self.Iz, self.Delta, self.mu)
+        """Values in the order of the elliptic model block of the generated code
+        (:data:`tethersim.model._layouts.ELLIPTIC_MODEL`: ``m1_0, m2, rho, Ix, Iy, Iz, Delta, mu``)."""
+        return tuple(getattr(self, name) for name in ELLIPTIC_MODEL.names)
 
-    names = ("m1_0", "m2", "rho", "Ix", "Iy", "Iz", "Delta", "mu")
-    units = ("kg", "kg", "kg/m", "kg m^2", "kg m^2", "kg m^2", "m", "m^3/s^2")
+    def block(self, layout: Layout, extra: Mapping[str, Any] | None = None) -> tuple[Any, ...]:
+        """The values of a model-parameter block, by name: the parameters, and ``extra`` for
+        the names that are not parameters (``{"omega": ...}`` for the circular block; floats
+        or arrays).
+
+        Raises
+        ------
+        LayoutError
+            If a name of the layout is neither a parameter nor in ``extra``.
+        """
+        extra = extra or {}
+        own = {f.name for f in fields(self)}
+        values = []
+        for name in layout.names:
+            if name in extra:
+                values.append(extra[name])
+            elif name in own:
+                values.append(getattr(self, name))
+            else:
+                raise LayoutError(f"the model block needs {name!r}, which is not a parameter; give it in extra")
+        return tuple(values)
+
+    #: Names and units (UDUNITS) in the order of :meth:`as_tuple`.
+    names = ELLIPTIC_MODEL.names
+    units = ELLIPTIC_MODEL.units

@@ -1,14 +1,21 @@
-"""Write the derived equations to ``tethersim/model/_generated.py``.
+"""Write the derived equations to ``tethersim/model/_generated.py`` and the layouts of their
+state and parameters to ``tethersim/model/_layouts.py``.
 
 Usage::
 
-    python -m tethersim.symbolic.codegen          # rewrite the generated module
-    python -m tethersim.symbolic.codegen --check  # exit 1 if the committed module is stale
+    python -m tethersim.symbolic.codegen          # rewrite the generated modules
+    python -m tethersim.symbolic.codegen --check  # exit 1 if a committed module is stale
 
 Each generated function takes a namespace ``ns`` providing ``sin``, ``cos`` and ``sqrt``
 (``math``, ``numpy``, ``heyoka`` or ``sympy``), so that the same code is the right-hand side
 of the compiled Taylor integrator, of the scipy fallback, the vectorised output
 computation and, in the tests, a symbolic expression again.
+
+The layouts (:func:`layouts`) name the components of the state, of the accelerations and of
+the model parameters of each form, in the order in which the generated functions unpack
+them, with their units; the numeric core reads vectors through them
+(:class:`tethersim.model.layout.Layout`). Both modules come from the same names, those of
+:mod:`tethersim.symbolic.lagrangian` and :mod:`tethersim.symbolic.derive`.
 """
 
 from __future__ import annotations
@@ -21,14 +28,184 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
+from tethersim.model.dimensions import dimension
+from tethersim.model.layout import Layout
 from tethersim.symbolic import derive as d
 from tethersim.symbolic import lagrangian as lag
 
 TARGET = Path(__file__).resolve().parent.parent / "model" / "_generated.py"
+LAYOUTS_TARGET = Path(__file__).resolve().parent.parent / "model" / "_layouts.py"
 
-PARAMS = ", ".join(lag.PARAMETERS)
-CIRCULAR_PARAMS = ", ".join(lag.PARAMETERS[:-1] + ("omega",))
-DIMENSIONLESS_PARAMS = ", ".join(d.DIMENSIONLESS_PARAMETERS)
+
+# ---------------------------------------------------------------------------------------
+# Layouts
+
+
+def _per_second(unit: str, power: int) -> str:
+    """``unit s-power``: the unit of the ``power``-th time derivative of a quantity in ``unit``."""
+    return f"s-{power}" if unit == "1" else f"{unit} s-{power}"
+
+
+def _dimensionless_unit(unit: str) -> str:
+    """The unit of a quantity in the dimensionless form: lengths, times and masses are scaled
+    away (by L, 1/omega and m); an angle stays an angle."""
+    rad = dimension(unit)["rad"]
+    return "1" if rad == 0 else "rad" if rad == 1 else f"rad{rad}"
+
+
+def _model_symbols(model: lag.Lagrangian) -> set[str]:
+    """Names of the symbols of T, Pi, Q and the mass functions, other than time and the inputs."""
+    l = lag.q_funcs["l"]
+    expressions = [model.kinetic, model.potential, *model.forces.values(), *lag.mass_function_values(l).values()]
+    names = {str(x) for e in expressions for x in sp.sympify(e).free_symbols}
+    return names - {str(lag.t), *lag.INPUTS}
+
+
+def _parts(names: tuple[str, ...], groups: dict[str, tuple[str, ...]]) -> tuple[tuple[str, int, int], ...]:
+    """``(part, start, stop)`` of each group of names, which must be contiguous in ``names``."""
+    out = []
+    for part, members in groups.items():
+        positions = sorted(names.index(n) for n in members)
+        if not positions or positions != list(range(positions[0], positions[0] + len(positions))):
+            raise AssertionError(f"the {part} part {members} is not contiguous in {names}")
+        out.append((part, positions[0], positions[-1] + 1))
+    return tuple(out)
+
+
+def _dimensionless_quantities() -> dict[str, str]:
+    """The dimensional parameter each dimensionless group stands for, where the scaling
+    substitutes ``parameter = scale * group`` (``rho = m rho_bar / L``: ``rho_bar`` is ``rho``
+    in the dimensionless unit); the other groups stand for themselves (``kappa``)."""
+    s = d.state_symbols()
+    groups = {s[g]: g for g in d.DIMENSIONLESS_PARAMETERS}
+    substitution, _ = d.dimensionless_substitution()
+    out = {}
+    for name in lag.PARAMETERS:
+        value = substitution.get(getattr(lag, name))
+        if value is None:
+            continue
+        for symbol, group in groups.items():
+            ratio = sp.simplify(value / symbol)
+            if not ratio.free_symbols & set(groups):
+                out[group] = name
+    return out
+
+
+def layouts(model: lag.Lagrangian | None = None) -> dict[str, dict[str, Layout]]:
+    """The layouts of the state, the accelerations and the model parameters of each form.
+
+    Parameters
+    ----------
+    model : Lagrangian, optional
+        The model whose parameters make the parameter blocks (default: the physical model).
+        Every symbol of its ``T``, ``Pi`` and ``Q`` (and of the mass functions) other than
+        time and the inputs ``P``, ``M_c`` must be one of its parameters, and each parameter
+        must appear.
+
+    Returns
+    -------
+    dict
+        ``{"state": {form: Layout}, "accelerations": {form: Layout}, "model": {form: Layout}}``.
+        The elliptic state is each coordinate and its rate (parts ``orbit`` and ``tether``);
+        the circular one drops the orbit's coordinates; the dimensionless one has ``lam`` for
+        ``l`` and rates in ``tau = omega t``. The circular model block is the elliptic one with
+        ``mu`` replaced, in its place, by ``omega = sqrt(mu / r^3)``; the dimensionless one
+        holds the groups of :data:`tethersim.symbolic.derive.DIMENSIONLESS_PARAMETERS`.
+    """
+    model = model if model is not None else lag.physical_lagrangian()
+    parameters = dict(model.parameters)
+    used = _model_symbols(model)
+    unknown, unused = sorted(used - set(parameters)), sorted(set(parameters) - used)
+    if unknown or unused:
+        raise ValueError(f"the model's parameters do not match its Lagrangian: symbols without a parameter "
+                         f"{unknown or 'none'}, parameters that appear nowhere {unused or 'none'}")
+    coordinate_units = lag.COORDINATE_UNITS
+    units = {q: u for q, u in coordinate_units.items()}
+    units |= {f"{q}_dot": _per_second(u, 1) for q, u in coordinate_units.items()}
+    units |= {f"{q}_ddot": _per_second(u, 2) for q, u in coordinate_units.items()}
+    orbit = tuple(n for q in lag.ORBIT_COORDINATES for n in (q, f"{q}_dot"))
+    tether = d.CIRCULAR_STATE
+    state = {
+        "elliptic": Layout(d.STATE, tuple(units[n] for n in d.STATE), _parts(d.STATE, {"orbit": orbit, "tether": tether})),
+        "circular": Layout(tether, tuple(units[n] for n in tether), _parts(tether, {"tether": tether})),
+        "dimensionless": Layout(d.DIMENSIONLESS_STATE, tuple(_dimensionless_unit(units[n]) for n in tether),
+                                _parts(d.DIMENSIONLESS_STATE, {"tether": d.DIMENSIONLESS_STATE}), tether),
+    }
+    orbit_acc = tuple(f"{q}_ddot" for q in lag.ORBIT_COORDINATES)
+    accelerations = {
+        "elliptic": Layout(d.ACCELERATIONS, tuple(units[n] for n in d.ACCELERATIONS),
+                           _parts(d.ACCELERATIONS, {"orbit": orbit_acc, "tether": d.CIRCULAR_ACCELERATIONS})),
+        "circular": Layout(d.CIRCULAR_ACCELERATIONS, tuple(units[n] for n in d.CIRCULAR_ACCELERATIONS)),
+        "dimensionless": Layout(d.DIMENSIONLESS_ACCELERATIONS,
+                                tuple(_dimensionless_unit(units[n]) for n in d.CIRCULAR_ACCELERATIONS),
+                                quantities=d.CIRCULAR_ACCELERATIONS),
+    }
+    mu, omega = lag.mu.name, d.OMEGA.name
+    circular = {(omega if name == mu else name): ("rad s-1" if name == mu else unit) for name, unit in parameters.items()}
+    quantities = _dimensionless_quantities()
+    groups = d.DIMENSIONLESS_PARAMETERS
+    model_layouts = {
+        "elliptic": Layout(tuple(parameters), tuple(parameters.values())),
+        "circular": Layout(tuple(circular), tuple(circular.values())),
+        "dimensionless": Layout(groups, ("1",) * len(groups), quantities=tuple(quantities.get(g, g) for g in groups)),
+    }
+    return {"state": state, "accelerations": accelerations, "model": model_layouts}
+
+
+def _layout_source(name: str, layout: Layout, doc: str) -> str:
+    lines = [f"#: {doc}", f"{name} = Layout(", f"    names={layout.names!r},", f"    units={layout.units!r},"]
+    if layout.parts:
+        lines.append(f"    parts={layout.parts!r},")
+    if layout.quantities != layout.names:
+        lines.append(f"    quantities={layout.quantities!r},")
+    lines.append(")")
+    return "\n".join(lines) + "\n"
+
+
+_LAYOUT_DOCS = {
+    "state": "The state of the {form} form, as integrated and as the generated functions unpack it.",
+    "accelerations": "The accelerations the {form} generated functions return, in order.",
+    "model": "The model parameters of the {form} form, in the order the generated functions unpack them.",
+}
+
+
+def layouts_text() -> str:
+    """The full text of the generated layouts module."""
+    tables = layouts()
+    parts = [LAYOUTS_HEADER, f"#: The formulations of the model.\nFORMULATIONS = {d.FORMULATIONS!r}",
+             f"#: The forms of the model.\nFORMS = {d.FORMS!r}\n"]
+    for kind, by_form in tables.items():
+        for form, layout in by_form.items():
+            parts.append(_layout_source(f"{form.upper()}_{kind.upper()}", layout, _LAYOUT_DOCS[kind].format(form=form)))
+    for kind, title in (("state", "STATES"), ("accelerations", "ACCELERATIONS"), ("model", "MODEL_PARAMETERS")):
+        entries = ", ".join(f'"{form}": {form.upper()}_{kind.upper()}' for form in tables[kind])
+        parts.append(f"#: The {kind.replace('model', 'model parameters')} layouts by form.\n{title} = {{{entries}}}")
+    return "\n\n".join(parts) + "\n"
+
+
+LAYOUTS_HEADER = '''"""Names, order and units of the state and of the model parameters of each form. DO NOT EDIT.
+
+Generated by ``python -m tethersim.symbolic.codegen`` with ``_generated.py``, from the names of
+``tethersim/symbolic/lagrangian.py`` (coordinates, parameters and their units) and
+``tethersim/symbolic/derive.py`` (the forms); ``make generate`` rewrites it and ``make test``
+fails when it is stale. Units are UDUNITS; a dimensionless component says in ``quantities``
+which quantity it stands for.
+"""
+
+# ruff: noqa
+# fmt: off
+
+from tethersim.model.layout import Layout
+'''
+
+
+# ---------------------------------------------------------------------------------------
+# Equations
+
+_LAYOUTS = layouts()
+PARAMS = ", ".join(_LAYOUTS["model"]["elliptic"].names)
+CIRCULAR_PARAMS = ", ".join(_LAYOUTS["model"]["circular"].names)
+DIMENSIONLESS_PARAMS = ", ".join(_LAYOUTS["model"]["dimensionless"].names)
 
 
 class _Printer(StrPrinter):
@@ -119,11 +296,27 @@ def _with_inverse_radius(exprs: list[sp.Expr]) -> tuple[list[sp.Expr], list[str]
     return replaced, lines
 
 
-UNPACK_STATE = "r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot = state"
-UNPACK_CIRCULAR = "l, l_dot, phi, phi_dot, alpha, alpha_dot = state"
-UNPACK_DIMENSIONLESS = "lam, lam_prime, phi, phi_prime, alpha, alpha_prime = state"
-MASSES = "m_l, dm_l, I_C, dI_C = mass_functions(l, m1_0, m2, rho)"
-DIMENSIONLESS_MASSES = "m_l_bar, dm_l_bar, F, dF = dimensionless_mass_functions(lam, m2_bar, rho_bar)"
+UNPACK_STATE = ", ".join(_LAYOUTS["state"]["elliptic"].names) + " = state"
+UNPACK_CIRCULAR = ", ".join(_LAYOUTS["state"]["circular"].names) + " = state"
+UNPACK_DIMENSIONLESS = ", ".join(_LAYOUTS["state"]["dimensionless"].names) + " = state"
+
+
+def _mass_arguments(definitions: dict[sp.Symbol, sp.Expr], variable: str, parameters: tuple[str, ...]) -> str:
+    """``variable, <the parameters the mass functions depend on, in block order>``."""
+    used = {str(x) for value in definitions.values() for x in value.free_symbols}
+    return ", ".join([variable, *(p for p in parameters if p in used)])
+
+
+MASS_ARGUMENTS = _mass_arguments(d.mass_definitions(), "l", _LAYOUTS["model"]["elliptic"].names)
+DIMENSIONLESS_MASS_ARGUMENTS = _mass_arguments(d.dimensionless_mass_definitions(), d.DIMENSIONLESS_COORDINATES["l"],
+                                               _LAYOUTS["model"]["dimensionless"].names)
+MASSES = f"{', '.join(d.MASS_FUNCTIONS)} = mass_functions({MASS_ARGUMENTS})"
+DIMENSIONLESS_MASSES = (f"{', '.join(d.DIMENSIONLESS_MASS_FUNCTIONS)} = "
+                        f"dimensionless_mass_functions({DIMENSIONLESS_MASS_ARGUMENTS})")
+
+
+def _listed(names: tuple[str, ...]) -> str:
+    return "[" + ", ".join(n.replace("_prime", "'") for n in names) + "]"
 
 
 def _forms() -> dict[str, dict]:
@@ -131,19 +324,19 @@ def _forms() -> dict[str, dict]:
     return {
         "elliptic": dict(
             unpack=[UNPACK_STATE, f"{PARAMS} = params", MASSES],
-            state="[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot] (SI)",
+            state=f"{_listed(d.STATE)} (SI)",
             params=f"({PARAMS}) (SI)",
             outputs=list(d.ACCELERATIONS),
         ),
         "circular": dict(
             unpack=[UNPACK_CIRCULAR, f"{CIRCULAR_PARAMS} = params", MASSES],
-            state="[l, l_dot, phi, phi_dot, alpha, alpha_dot] (SI)",
+            state=f"{_listed(d.CIRCULAR_STATE)} (SI)",
             params=f"({CIRCULAR_PARAMS}): omega = sqrt(mu / r^3) [rad/s]",
             outputs=list(d.CIRCULAR_ACCELERATIONS),
         ),
         "dimensionless": dict(
             unpack=[UNPACK_DIMENSIONLESS, f"{DIMENSIONLESS_PARAMS} = params", DIMENSIONLESS_MASSES],
-            state="[lam, lam', phi, phi', alpha, alpha'] (lam = l/L, ' = d/d(omega t))",
+            state=f"{_listed(d.DIMENSIONLESS_STATE)} (lam = l/L, ' = d/d(omega t))",
             params=f"({DIMENSIONLESS_PARAMS})",
             outputs=list(d.DIMENSIONLESS_ACCELERATIONS),
         ),
@@ -158,26 +351,29 @@ def module_text() -> str:
     # Mass functions.
     defs = d.mass_definitions()
     parts.append(_function(
-        "mass_functions", "l, m1_0, m2, rho",
+        "mass_functions", MASS_ARGUMENTS,
         "Return ``(m_l, dm_l/dl, I_C, dI_C/dl)`` [kg, kg/m, kg m^2, kg m] for length ``l`` [m].",
         [], [defs[s[n]] for n in d.MASS_FUNCTIONS], list(d.MASS_FUNCTIONS), namespace=False))
     ddefs = d.dimensionless_mass_definitions()
     parts.append(_function(
-        "dimensionless_mass_functions", "lam, m2_bar, rho_bar",
+        "dimensionless_mass_functions", DIMENSIONLESS_MASS_ARGUMENTS,
         "Return ``(m_l/m, d(m_l/m)/d lam, I_C/(m L^2), d(I_C/(m L^2))/d lam)`` for ``lam = l/L``.",
         [], [ddefs[s[n]] for n in d.DIMENSIONLESS_MASS_FUNCTIONS], list(d.DIMENSIONLESS_MASS_FUNCTIONS),
         namespace=False))
     parts.append(_function(
-        "reduced_mass", "l, m1_0, m2, rho",
+        "reduced_mass", MASS_ARGUMENTS,
         "Return ``m_star = I_C / l**2`` [kg] for length ``l`` [m] (a quadratic in ``l``, no division by it).",
         [], [d.reduced_mass_definition()], ["m_star"], single=True, namespace=False))
     parts.append(_function(
-        "dimensionless_reduced_mass", "lam, m2_bar, rho_bar",
+        "dimensionless_reduced_mass", DIMENSIONLESS_MASS_ARGUMENTS,
         "Return ``m_star / m = (I_C / (m L^2)) / lam**2`` for ``lam = l/L``.",
         [], [d.dimensionless_reduced_mass_definition()], ["m_star_bar"], single=True, namespace=False))
 
     forms = _forms()
-    for formulation in ("corrected", "coupled", "paper"):
+    # Paper last: its circular forms are found equal to the others' and written as aliases of them.
+    order = ("corrected", "coupled", "paper")
+    assert sorted(order) == sorted(d.FORMULATIONS)
+    for formulation in order:
         for form, spec in forms.items():
             if formulation == "paper" and form == "elliptic":
                 continue  # typed by hand in tethersim.model.paper
@@ -257,18 +453,20 @@ with ``sin``, ``cos`` and ``sqrt`` (math, numpy, heyoka or sympy).
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--check", action="store_true", help="fail if the committed module is stale")
+    parser.add_argument("--check", action="store_true", help="fail if a committed module is stale")
     args = parser.parse_args(argv)
-    text = module_text()
+    targets = {TARGET: module_text(), LAYOUTS_TARGET: layouts_text()}
     if args.check:
-        current = TARGET.read_text() if TARGET.exists() else ""
-        if current != text:
-            print(f"{TARGET} is stale: run `make generate` and commit the result", file=sys.stderr)
+        stale = [path for path, text in targets.items() if (path.read_text() if path.exists() else "") != text]
+        for path in stale:
+            print(f"{path} is stale: run `make generate` and commit the result", file=sys.stderr)
+        if stale:
             return 1
-        print(f"{TARGET.name} is up to date")
+        print(", ".join(path.name for path in targets) + " up to date")
         return 0
-    TARGET.write_text(text)
-    print(f"wrote {TARGET}")
+    for path, text in targets.items():
+        path.write_text(text)
+        print(f"wrote {path}")
     return 0
 
 

@@ -30,6 +30,8 @@ from tethersim.symbolic import lagrangian as lag
 __all__ = [
     "ACCELERATIONS",
     "DIMENSIONLESS_PARAMETERS",
+    "FORMS",
+    "FORMULATIONS",
     "STATE",
     "accelerations",
     "circular_substitution",
@@ -37,15 +39,27 @@ __all__ = [
     "state_symbols",
 ]
 
-STATE = ("r", "r_dot", "theta", "theta_dot", "l", "l_dot", "phi", "phi_dot", "alpha", "alpha_dot")
-ACCELERATIONS = ("r_ddot", "theta_ddot", "l_ddot", "phi_ddot", "alpha_ddot")
-CIRCULAR_STATE = ("l", "l_dot", "phi", "phi_dot", "alpha", "alpha_dot")
-CIRCULAR_ACCELERATIONS = ("l_ddot", "phi_ddot", "alpha_ddot")
+#: The formulations and the forms of the model (CONVENTIONS.md section 2).
+FORMULATIONS = ("paper", "corrected", "coupled")
+FORMS = ("elliptic", "circular", "dimensionless")
+
+# The names of the state and of the accelerations of each form, from the coordinates of the
+# Lagrangian: each coordinate and its rate, in the order of the coordinates.
+STATE = tuple(name for q in lag.COORDINATES for name in (q, f"{q}_dot"))
+ACCELERATIONS = tuple(f"{q}_ddot" for q in lag.COORDINATES)
+#: The coordinates integrated on a circular orbit: all but those of the orbit.
+CIRCULAR_COORDINATES = tuple(q for q in lag.COORDINATES if q not in lag.ORBIT_COORDINATES)
+CIRCULAR_STATE = tuple(name for q in CIRCULAR_COORDINATES for name in (q, f"{q}_dot"))
+CIRCULAR_ACCELERATIONS = tuple(f"{q}_ddot" for q in CIRCULAR_COORDINATES)
+#: The dimensionless coordinate of each circular one (``lam = l / L``; the angles are their own),
+#: with derivatives in ``tau = omega t`` written ``_prime`` and ``_second``.
+DIMENSIONLESS_COORDINATES = {"l": "lam", "phi": "phi", "alpha": "alpha"}
+DIMENSIONLESS_STATE = tuple(name for q in CIRCULAR_COORDINATES
+                            for name in (DIMENSIONLESS_COORDINATES[q], f"{DIMENSIONLESS_COORDINATES[q]}_prime"))
+DIMENSIONLESS_ACCELERATIONS = tuple(f"{DIMENSIONLESS_COORDINATES[q]}_second" for q in CIRCULAR_COORDINATES)
 #: Dimensionless groups: end-body mass and tether mass per reference length over the total
 #: mass, j_z = Iz/(m L^2), kappa = (Ix - Iy)/Iz, delta = Delta/L.
 DIMENSIONLESS_PARAMETERS = ("m2_bar", "rho_bar", "j_z", "kappa", "delta")
-DIMENSIONLESS_STATE = ("lam", "lam_prime", "phi", "phi_prime", "alpha", "alpha_prime")
-DIMENSIONLESS_ACCELERATIONS = ("lam_second", "phi_second", "alpha_second")
 
 
 #: Symbols standing for the mass functions and their l-derivatives in the derived equations

@@ -12,31 +12,47 @@ numeric core never imports it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import sympy as sp
 
 __all__ = [
     "COORDINATES",
+    "COORDINATE_UNITS",
+    "INPUTS",
+    "ORBIT_COORDINATES",
     "PARAMETERS",
+    "PARAMETER_UNITS",
     "Lagrangian",
     "physical_lagrangian",
     "reduced_masses",
     "symbols",
 ]
 
-# Time and the generalised coordinates q = (r, theta, l, phi, alpha) as functions of time.
+# Time and the generalised coordinates q = (r, theta, l, phi, alpha) as functions of time, with
+# their units (UDUNITS). Their order is the order of the state of every form
+# (tethersim/model/_layouts.py, generated from these names).
 t = sp.Symbol("t", real=True)
-COORDINATES = ("r", "theta", "l", "phi", "alpha")
+COORDINATE_UNITS: dict[str, str] = {"r": "m", "theta": "rad", "l": "m", "phi": "rad", "alpha": "rad"}
+COORDINATES = tuple(COORDINATE_UNITS)
+#: The coordinates of the orbit of the centre of mass: integrated on an elliptic orbit, given
+#: on a circular one (``r`` constant, ``theta = omega t``).
+ORBIT_COORDINATES = ("r", "theta")
 q_funcs = {name: sp.Function(name, real=True)(t) for name in COORDINATES}
 
-# Physical parameters in the order of tethersim.model.Parameters.
-PARAMETERS = ("m1_0", "m2", "rho", "Ix", "Iy", "Iz", "Delta", "mu")
+#: Physical parameters with their units (UDUNITS), in the order of the model parameters of the
+#: generated equations and of tethersim.model.Parameters (both follow this table).
+PARAMETER_UNITS: dict[str, str] = {"m1_0": "kg", "m2": "kg", "rho": "kg m-1", "Ix": "kg m2", "Iy": "kg m2",
+                                   "Iz": "kg m2", "Delta": "m", "mu": "m3 s-2"}
+PARAMETERS = tuple(PARAMETER_UNITS)
 m1_0, m2, rho, Ix, Iy, Iz, Delta, mu = sp.symbols(PARAMETERS, positive=True)
 P = sp.Symbol("P", real=True)  # tether tension [N], positive in traction
 #: Control torque on the spacecraft about its centre of mass [N m], positive about +z (the
 #: orbit normal). A pure couple: its virtual work is ``M_c d(theta + phi + alpha)``.
 M_c = sp.Symbol("M_c", real=True)
+#: The inputs of the model, besides time: not parameters, they are given at each instant.
+INPUTS = ("P", "M_c")
 
 
 def symbols() -> dict[str, sp.Basic]:
@@ -74,11 +90,15 @@ class Lagrangian:
         Potential energy ``Pi`` [J].
     forces : dict[str, sympy.Expr]
         Generalised force for each coordinate name (zero where absent) [N or N m].
+    parameters : mapping of str to str
+        The model's parameters with their units (UDUNITS), in the order of the generated
+        model-parameter block (:data:`PARAMETER_UNITS` unless a model adds one).
     """
 
     kinetic: sp.Expr
     potential: sp.Expr
     forces: dict[str, sp.Expr]
+    parameters: Mapping[str, str] = field(default_factory=lambda: dict(PARAMETER_UNITS))
 
 
 #: The reduced mass of the length coordinate and the system's moment of inertia as
