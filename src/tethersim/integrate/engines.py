@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from tethersim.integrate.system import PhaseSystem
+from tethersim.model.layout import Layout
 
 __all__ = ["DEFAULT_CACHE_LIMIT_MB", "HeyokaEngine", "ScipyEngine", "SegmentResult", "cache_directory", "cache_limit"]
 
@@ -474,6 +475,14 @@ class _Compiled:
         self.__post_init__()
 
 
+def _raw_layout(system: PhaseSystem) -> Layout:
+    """The runtime parameters the compiled integrator is given (before the constants derived
+    from them): the system's, the scale of each integrated variable, the time scale."""
+    scales = Layout(system.variables.names, system.variables.units)
+    time_unit = "1" if system.form == "dimensionless" else "s"
+    return Layout.concatenate({"system": system.parameters, "scale": scales, "time_scale": Layout(("t",), (time_unit,))})
+
+
 class HeyokaEngine:
     """Compiled Taylor integration with heyoka.
 
@@ -566,12 +575,15 @@ class HeyokaEngine:
         scale, then the constants derived from them."""
         import heyoka as hy
 
-        n_raw = n_pars + system.n_state + 1
+        raw = _raw_layout(system)
+        if len(raw.part("system")) != n_pars:
+            raise ValueError(f"{n_pars} runtime parameters for a system of {len(raw.part('system'))}")
+        n_raw = len(raw)
         constants = _Constants(hy, n_raw)
         z = list(hy.make_vars(*[f"z{i}" for i in range(system.n_state)]))
-        pars = [constants.parameter(i) for i in range(n_pars)]
-        scales = [constants.parameter(n_pars + i) for i in range(system.n_state)]
-        time_scale = constants.parameter(n_pars + system.n_state)
+        pars = [constants.parameter(raw.index(f"system.{name}")) for name in system.parameters.names]
+        scales = [constants.parameter(raw.index(f"scale.{name}")) for name in system.variables.names]
+        time_scale = constants.parameter(raw.index("time_scale.t"))
         y = [constants.scaled(s, zi) for s, zi in zip(scales, z)]
         t = constants.scaled(time_scale, hy.time)
         ns = constants.namespace
@@ -603,7 +615,7 @@ class HeyokaEngine:
         compiled = self._compiled(system, len(pars))
         ta = compiled.integrator
         T, S = self.time_scale, self.scales
-        raw = [*pars, *self._raw_tail]
+        raw = [*pars, *self._raw_tail]  # in the order of _raw_layout
         compiled.pars[:] = raw + compiled.constants(raw)
         if not resume:
             ta.time = t0 / T

@@ -500,8 +500,8 @@ class _Driver:
         else:
             phase_of = np.repeat(np.array(parents, dtype=int), counts)
         system = self.configurations[0].system
-        t_si, full, work, angular, used, control_work = system.to_si(t_int, y_int, self.orbit_state[0], self.omega,
-                                                                     self.scaling)
+        radius = dict(zip(ELLIPTIC_STATE.part("orbit").names, self.orbit_state))["r"]
+        t_si, full, work, angular, used, control_work = system.to_si(t_int, y_int, radius, self.omega, self.scaling)
         return Trajectory(time=t_si, state=full, tension=tension, tension_work=work, segment=phase_of, status=status,
                           events=self.events, engine=engine, wall_time=wall, n_steps=n_steps,
                           control_torque=torque, control_angular_impulse=angular, control_impulse=used,

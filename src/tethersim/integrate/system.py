@@ -271,6 +271,8 @@ class PhaseSystem:
         # The offset table: every runtime parameter by name, resolved once.
         at = self._at = self.parameters.indices
         self._model_at = [at[f"model.{name}"] for name in self.equations.parameters.names]
+        # The generated torque accelerations take the generated model block of the form.
+        self._torque_at = [at[f"model.{name}"] for name in MODEL_PARAMETERS[form].names]
         self._law = self.parameters.slice("law")
         self._attitude = self.parameters.slice("attitude") if attitude_type is not None else slice(0, 0)
         reduced_mass = gen.dimensionless_reduced_mass if form == "dimensionless" else gen.reduced_mass
@@ -428,7 +430,8 @@ class PhaseSystem:
         acc = list(self.equations.accelerations(state, model_pars, tension, ns))
         torque, torque_abs = self.torque(y, pars)
         if self.attitude_type is not None:
-            acc = [a + b for a, b in zip(acc, self._torque_accelerations(state, model_pars, torque, ns))]
+            torque_pars = [pars[i] for i in self._torque_at]
+            acc = [a + b for a, b in zip(acc, self._torque_accelerations(state, torque_pars, torque, ns))]
         if programme is not None:
             # The programme's tension gives exactly its l_ddot; use it to avoid round-off drift.
             w = pars[self._at["fixed.w_demand"]]

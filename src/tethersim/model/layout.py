@@ -135,6 +135,14 @@ class Layout:
         s = self.slice(part)
         return Layout(self.names[s], self.units[s], quantities=self.quantities[s])
 
+    def block(self, part: str, separator: str = ".") -> Layout:
+        """A block of a concatenated layout (:meth:`concatenate`), named as in its own layout."""
+        s = self.slice(part)
+        prefix = f"{part}{separator}"
+        inner = [(p[len(prefix):], a - s.start, b - s.start) for p, a, b in self.parts if p.startswith(prefix)]
+        return Layout(tuple(n.removeprefix(prefix) for n in self.names[s]), self.units[s], tuple(inner),
+                      tuple(q.removeprefix(prefix) for q in self.quantities[s]))
+
     # -- vectors --------------------------------------------------------------------
 
     def values(self, vector: Sequence[Any]) -> dict[str, Any]:

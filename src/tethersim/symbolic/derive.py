@@ -477,7 +477,7 @@ def energy(formulation: str, form: str) -> sp.Expr:
         return T + Pi
     sub = circular_substitution()
     L_c = (T - Pi).subs(sub)
-    rates = [s["l_dot"], s["phi_dot"], s["alpha_dot"]]
+    rates = [s[f"{q}_dot"] for q in CIRCULAR_COORDINATES]
     h = sp.expand(sum(v * sp.diff(L_c, v) for v in rates) - L_c)
     variables = [s[n] for n in CIRCULAR_STATE]
     constant, _ = h.as_independent(*variables, as_Add=True)
