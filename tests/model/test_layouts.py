@@ -144,6 +144,13 @@ def test_the_generated_accelerations_unpack_the_model_block_in_layout_order(form
     assert _unpacked(equations(formulation, form).accelerations, "params") == MODEL_PARAMETERS[form].names
 
 
+def test_the_typed_paper_equations_unpack_the_elliptic_layouts_in_order() -> None:
+    from tethersim.model import paper
+
+    unpacked = (_unpacked(paper.accelerations, "state"), _unpacked(paper.accelerations, "params"))
+    assert tuple(tuple(n.lstrip("_") for n in names) for names in unpacked) == (ELLIPTIC_STATE.names, ELLIPTIC_MODEL.names)
+
+
 @pytest.mark.parametrize("formulation, form", GENERATED_FUNCTIONS)
 def test_the_equations_carry_the_layouts_of_their_form(formulation: str, form: str) -> None:
     eq = equations(formulation, form)

@@ -50,7 +50,7 @@ from tethersim.integrate.problem import END_QUANTITIES
 from tethersim.model import _generated as gen
 from tethersim.model import Equations
 from tethersim.model import equations as model_equations
-from tethersim.model._layouts import CIRCULAR_STATE, ELLIPTIC_MODEL, ELLIPTIC_STATE, MODEL_PARAMETERS, STATES
+from tethersim.model._layouts import ELLIPTIC_MODEL, ELLIPTIC_STATE, MODEL_PARAMETERS, STATES
 from tethersim.model.dimensions import dimension
 from tethersim.model.layout import Layout
 from tethersim.model.parameters import Parameters
@@ -290,6 +290,14 @@ class PhaseSystem:
         self._derivatives = [(True, outputs.quantity_index(f"{q.removesuffix('_dot')}_ddot")) if q.endswith("_dot")
                              else (False, self.state.quantity_index(f"{q}_dot")) for q in self.state.quantities]
         self._l_ddot = outputs.quantity_index("l_ddot")
+        # The generated power of the elliptic form, called on the tether part of the state with
+        # the orbit's components and the parameters other than Delta as placeholders (it depends
+        # on neither): the vectors it takes, by name, as templates filled at each call.
+        orbit = {"r": 1.0, "r_dot": 0.0, "theta": 0.0, "theta_dot": 0.0}
+        self._power_state = [(None, orbit[name]) if name in orbit else (self._y[name], 0.0) for name in ELLIPTIC_STATE.names]
+        self._power_pars = ELLIPTIC_MODEL.vector(dict.fromkeys(ELLIPTIC_MODEL.names, 1.0) | {"rho": 0.0})
+        self._power_Delta = ELLIPTIC_MODEL.index("Delta")
+        self._tension_power = getattr(gen, f"{formulation}_tension_power")
 
     def signature(self) -> tuple:
         """What the compiled code depends on (besides the formulation and form)."""
@@ -459,12 +467,10 @@ class PhaseSystem:
         The generated power of the elliptic form, on the tether part of the state; it depends
         on the parameters through ``Delta`` alone, the others are placeholders.
         """
-        y = self._y
-        full = {"r": 1.0, "r_dot": 0.0, "theta": 0.0, "theta_dot": 0.0}
-        full |= {name: state[y[name]] for name in CIRCULAR_STATE.names}
-        placeholder = dict.fromkeys(ELLIPTIC_MODEL.names, 1.0) | {"rho": 0.0, "Delta": pars[self._Delta]}
-        return getattr(gen, f"{self.formulation}_tension_power")(
-            ELLIPTIC_STATE.vector(full), ELLIPTIC_MODEL.vector(placeholder), tension, ns)
+        full = [value if i is None else state[i] for i, value in self._power_state]
+        placeholder = list(self._power_pars)
+        placeholder[self._power_Delta] = pars[self._Delta]
+        return self._tension_power(full, placeholder, tension, ns)
 
     # -- events -------------------------------------------------------------------------
 
