@@ -1,4 +1,19 @@
-"""Command-line interface: ``tethersim run | validate | plot | info``.
+"""Command-line interface: ``tethersim run | validate | plot | compare | info``.
+
+Commands
+--------
+``run SCENARIO -o OUT.nc [--csv OUT.csv] [--plots DIR] [--engine heyoka|scipy]``
+    Run a scenario, write its result (netCDF, optionally CSV and figures), print its summary
+    (and, for a return, the mission summary).
+``validate SCENARIO``
+    Read and check a scenario down to the problem it builds, integrating nothing; print
+    ``ok: NAME`` or every error.
+``plot RESULT -o DIR``
+    Write the figures of a result file.
+``compare RESULT... -o FIG.png -v VARIABLE...``
+    Chosen variables of several result files on common axes.
+``info``
+    Versions, formulations, laws, attitude controllers, engines and the compile cache.
 
 Exit codes
 ----------

@@ -37,7 +37,7 @@ def plot_result(ds: xr.Dataset, out_dir: str | os.PathLike[str], *, prefix: str 
     Parameters
     ----------
     ds : xarray.Dataset
-        A result of :func:`tethersim.simulation.simulate` or :func:`tethersim.results.read_result`.
+        A result of :func:`tethersim.simulation.simulate` or :func:`tethersim.io.files.read_result`.
     out_dir : str or path-like
         Folder of the figures.
     prefix : str, optional
