@@ -187,6 +187,11 @@ class _Constants:
     n_raw : int
         Number of runtime parameters given to the system (``par[0]`` to ``par[n_raw - 1]``);
         the new parameters follow them.
+    keep_coefficients : bool
+        Whether a function of the state is a scaled series (:class:`_Scaled`) whose
+        coefficients are multiplied apart; off, it is ``hy``'s expression as it is (the scipy
+        engine's generated Python, :mod:`tethersim.integrate.pysource`, where ``hy`` writes
+        Python and the operations are kept in the order they were made).
 
     Attributes
     ----------
@@ -195,9 +200,10 @@ class _Constants:
         recorded, the others are heyoka's.
     """
 
-    def __init__(self, hy: Any, n_raw: int) -> None:
+    def __init__(self, hy: Any, n_raw: int, keep_coefficients: bool = True) -> None:
         self.hy = hy
         self.n_raw = n_raw
+        self.keep_coefficients = keep_coefficients
         self._by_key: dict[tuple, _Constant] = {}
         self._order: dict[str, int] = {}
         self._lines: dict[str, str] = {}
@@ -273,7 +279,8 @@ class _Constants:
             names = [a.name if isinstance(a, _Constant) else _literal(float(a)) for a in args]
             key = (name, *(_key_of(a) for a in args))
             return self.record(key, f"{name}({', '.join(names)})", tuple(a for a in args if isinstance(a, _Constant)))
-        return _Scaled(self, 1.0, getattr(self.hy, name)(*(self.expression(a) for a in args)))
+        series = getattr(self.hy, name)(*(self.expression(a) for a in args))
+        return _Scaled(self, 1.0, series) if self.keep_coefficients else series
 
     def scaled(self, coefficient: Any, series: Any) -> Any:
         """``coefficient * series`` kept apart (a number or constant times a heyoka expression)."""
@@ -653,14 +660,82 @@ class ScipyEngine:
 
     ``rtol`` is the tolerance (at least :data:`RTOL_FLOOR`); ``atol`` is ``rtol`` times the
     scale of each integrated variable (the same scales as the heyoka engine's).
+
+    The right-hand side and the events are the system's functions written out as flat
+    Python once per system signature (:mod:`tethersim.integrate.pysource`, kept in memory):
+    the same floating-point operations on the same operands, with the values of parameters
+    alone computed once per propagation. Where that source cannot be written (a law whose
+    expression branches on the state) or its constants cannot be computed with ``math``,
+    the system's functions are evaluated as they are, at every call.
     """
 
     name = "scipy"
+    #: Whether the generated functions are used (off: the system's functions at every call,
+    #: for comparison).
+    generated_code: bool = True
+    #: The generated functions by system signature (``None``: cannot be generated).
+    _generated: dict[tuple, Any] = {}
 
     def __init__(self, tolerance: float, scales: Sequence[float], max_steps: int = 0) -> None:
         self.tolerance = tolerance
         self.scales = np.asarray(scales, dtype=float)
         self.max_steps = max_steps
+
+    @classmethod
+    def python_system(cls, system: PhaseSystem, n_pars: int, callable_law: bool) -> Any:
+        """The generated functions of a system (:class:`pysource.PythonSystem`), or ``None``
+        where they cannot be written; cached in memory by system signature."""
+        key = (system.formulation, system.form, system.law_type, system.ends, system.has_deployer,
+               system.attitude_type, n_pars, callable_law)
+        try:
+            return cls._generated[key]
+        except KeyError:
+            pass
+        from tethersim.integrate.pysource import python_system
+
+        try:
+            generated = python_system(system, n_pars, callable_law)
+        except Exception:  # a law the recording values cannot follow: evaluated as it is
+            generated = None
+        cls._generated[key] = generated
+        return generated
+
+    def functions(self, system: PhaseSystem, pars: Sequence[float],
+                  tension_function: Callable[[float, Sequence[float]], float] | None = None
+                  ) -> tuple[Callable, dict[str, Callable], Callable[[], bool]]:
+        """``(rhs, events, non_finite)`` of one propagation: ``rhs(t, y)`` (``y`` an ndarray),
+        the function ``g(t, y)`` of each event by name (new functions at each call), and
+        ``non_finite()``, whether a right-hand side has not been finite."""
+        pars = list(pars)
+        if tension_function is None:
+            def slow_rhs(t: float, y: Sequence[float]) -> list[float]:
+                return system.right_hand_side(math, t, y, pars)
+        else:
+            def slow_rhs(t: float, y: Sequence[float]) -> list[float]:
+                return system.right_hand_side(math, t, y, pars, tension_override=tension_function(t, y))
+        slow_events = {}
+        for spec in system.events():
+            if tension_function is not None and spec.name in ("tension_zero", "demand_floor", "demand_ceiling"):
+                slow_events[spec.name] = _callable_event(system, spec.name, tension_function, pars)
+            else:
+                slow_events[spec.name] = (lambda t, y, spec=spec: spec.function(math, t, y, pars))
+        generated = self.python_system(system, len(pars), tension_function is not None) \
+            if self.generated_code else None
+        if generated is not None:
+            try:
+                rhs, events, flags = generated.build(pars, tension_function, slow_rhs, slow_events)
+            except (ArithmeticError, ValueError):  # math refuses a constant: the system's own functions
+                pass
+            else:
+                return rhs, events, lambda: flags[0]
+        non_finite_derivative = [False]
+
+        def checked_rhs(t: float, y: Sequence[float]) -> list[float]:
+            derivatives = slow_rhs(t, y)
+            if not all(map(math.isfinite, derivatives)):
+                non_finite_derivative[0] = True
+            return derivatives
+        return checked_rhs, slow_events, lambda: non_finite_derivative[0]
 
     def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
@@ -675,38 +750,19 @@ class ScipyEngine:
         """
         from scipy.integrate import solve_ivp
 
-        pars = list(pars)
-        if tension_function is None:
-            def rhs(t: float, y: Sequence[float]) -> list[float]:
-                return system.right_hand_side(math, t, y, pars)
-        else:
-            def rhs(t: float, y: Sequence[float]) -> list[float]:
-                return system.right_hand_side(math, t, y, pars, tension_override=tension_function(t, y))
-
+        rhs, functions, non_finite_derivative = self.functions(system, pars, tension_function)
         events, names = [], []
         sign = {"any": 0.0, "increasing": 1.0, "decreasing": -1.0}
         for spec in system.events():
             if spec.name not in armed:
                 continue
-            if tension_function is not None and spec.name in ("tension_zero", "demand_floor", "demand_ceiling"):
-                function = _callable_event(system, spec.name, tension_function, pars)
-            else:
-                function = (lambda t, y, spec=spec: spec.function(math, t, y, pars))
-            events.append(_event(function, sign[armed[spec.name]]))
+            events.append(_event(functions[spec.name], sign[armed[spec.name]]))
             names.append(spec.name)
         rtol = max(self.tolerance, RTOL_FLOOR)
         atol = rtol * self.scales
         t_end = float(grid[-1])
-        non_finite_derivative = False
 
-        def checked_rhs(t: float, y: Sequence[float]) -> list[float]:
-            nonlocal non_finite_derivative
-            derivatives = rhs(t, y)
-            if not all(map(math.isfinite, derivatives)):
-                non_finite_derivative = True
-            return derivatives
-
-        sol = solve_ivp(checked_rhs, (t0, t_end), np.asarray(y0, dtype=float), method="DOP853", t_eval=grid,
+        sol = solve_ivp(rhs, (t0, t_end), np.asarray(y0, dtype=float), method="DOP853", t_eval=grid,
                         events=events or None, rtol=rtol, atol=atol)
         # solve_ivp returns empty lists, not arrays, when no grid time was reached.
         states = np.asarray(sol.y, dtype=float).T if len(sol.t) else np.empty((0, len(y0)))
@@ -719,7 +775,7 @@ class ScipyEngine:
                     stop, stop_time, stop_state = name, float(t_ev[0]), np.asarray(y_ev[0])
                     break
         elif sol.status == -1:
-            stop = "non_finite" if non_finite_derivative or not np.all(np.isfinite(states)) else "failed"
+            stop = "non_finite" if non_finite_derivative() or not np.all(np.isfinite(states)) else "failed"
             stop_time = float(sol_times[-1]) if len(sol_times) else t0
         finite = np.all(np.isfinite(states), axis=1) if len(states) else np.zeros(0, dtype=bool)
         if len(states) and not finite.all():
@@ -747,9 +803,8 @@ def _callable_event(system: PhaseSystem, name: str, tension_function: Callable, 
 
 
 def _event(function: Callable[[float, Sequence[float]], float], direction: float) -> Callable[[float, Sequence[float]], float]:
-    def event(t: float, y: Sequence[float]) -> float:
-        return function(t, y)
-
-    event.terminal = True  # type: ignore[attr-defined]
-    event.direction = direction  # type: ignore[attr-defined]
-    return event
+    """``function`` marked as a terminal event of ``solve_ivp`` in ``direction`` (the
+    functions of :meth:`ScipyEngine.functions` are made for one propagation: marked in place)."""
+    function.terminal = True  # type: ignore[attr-defined]
+    function.direction = direction  # type: ignore[attr-defined]
+    return function
