@@ -1,409 +1,229 @@
-"""Speed of one run: tethersim's default engine against a plain scipy script.
+"""Speed of one run of the demo: tethersim against the plain scipy scripts a user would write.
 
 The reference deployment is the demo scenario (``examples/demo.toml``: linear-feedback
 deployment of a 25 km tether, formulation ``coupled``, 3 orbits) on its circular orbit and
-on an elliptic orbit (perigee 300 km, apogee 360 km). Each case is integrated twice:
+on an elliptic orbit (perigee 300 km, apogee 360 km, same duration). tethersim is timed two
+ways, warm (compile cache warm, one call made before timing):
 
-* by tethersim's default engine, ``tethersim.integrate.run`` with heyoka;
-* by a plain script: scipy ``solve_ivp(method="DOP853")`` with a pure-Python right-hand
-  side that calls the same generated equations (``tethersim.model.equations``) with
-  ``math`` and writes the linear feedback law inline.
+* ``tethersim.integrate.run(problem)``: the integration and its trajectory;
+* ``tethersim.simulate(problem)``: the call users make, which also computes the derived
+  outputs and builds the xarray Dataset.
 
-The demo starts with a slack phase (the law asks for ``P < 0`` while the tether is short, and
-the scenario clips the tension to zero). The script reproduces it the way a script would: a
-terminal ``solve_ivp`` event on the sign of the law's demand, and a restart with the tension
-switched on or off. Both sides therefore integrate the same piecewise-smooth problem with the
-same located switches. The script integrates only the physical state; tethersim also
-integrates the work of the tension as a quadrature (one more variable), which is not
-counted in its favour.
+Against two baselines, each with the plain inlined right-hand side of the same equations
+(``benchmarks/baselines.py``: the generated accelerations called directly, the feedback law
+written inline, Python floats):
 
-Accuracy is matched, not tolerances. The tight reference is the script at ``rtol = 1e-13``
-(an independent method, so that neither side is judged against itself). The error of a run is the largest of
-``|phi - phi_ref|``, ``|alpha - alpha_ref|`` [rad] and ``|l - l_ref| / l_c`` over the 10 s
-output grid. The script runs at ``rtol`` (1e-10 by default, ``atol`` scaled per component);
-heyoka runs at the largest tolerance of the scan 1e-8, 5e-9, 2e-9, 1e-9, ..., 1e-18 whose error is at
-most the script's. (heyoka's tolerance sets its Taylor order; tolerances that give the same
-order give the same steps.)
-Two checks of the reference are printed: the script at ``rtol = 1e-12`` and heyoka at 1e-16,
-both against it; the second also shows that both sides integrate the same problem.
+* ``scipy.integrate.solve_ivp(method="DOP853")``, the slack phase located by a terminal
+  event and a restart;
+* ``scipy.integrate.odeint`` (LSODA), which has no events: the tension is ``max(demand, 0)``.
 
-Times are warm medians of repeated runs, interleaved in rounds (one script run, then six heyoka
-runs); the ratio is the median over the rounds of each round's script time over the median
-heyoka time of the same round, so that a slow spell of a shared machine that spans a round
-hits both sides of its ratio. It is measured in this process. The cold start (a fresh
-interpreter, compile cache on disk warm) is measured in a subprocess.
+**At equal achieved error.** Each baseline runs at ``rtol`` 1e-6, 1e-8 and 1e-10 (``atol``
+``rtol`` times a scale per component). Its error is the largest of ``|phi - phi_ref|``,
+``|alpha - alpha_ref|`` [rad] and ``|l - l_ref| / l_c`` over the 10 s output grid, against
+DOP853 at ``rtol = 1e-13``. heyoka runs at the loosest tolerance of the scan 1e-5, 5e-6, 2e-6,
+1e-6, ..., 1e-15 whose error is no worse; that is what is timed against that baseline. Two
+checks of the reference are printed (DOP853 at 1e-12 and heyoka at 1e-16 against it).
+
+**Timing.** For each case, baseline and tolerance, ``rounds`` rounds of one baseline run and
+``per_round`` runs of each tethersim call (alternated), after a warm-up. A ratio is the median
+over the rounds of the round's baseline time over the median tethersim time of the same
+round, so that a slow spell of the shared machine that spans a round hits both sides of it.
+The load average is printed beside each row.
+
+**Goals.** ``simulate`` at least 60x DOP853 and at least 12x odeint at each tolerance. The
+last line printed is the worst ``simulate`` ratio against its goal.
 
 Run from the repository root::
 
-    python benchmarks/single_run.py            # full run
-    python benchmarks/single_run.py --quick    # smoke run: fewer repeats
-    python benchmarks/single_run.py --rtol 1e-9
+    python benchmarks/single_run.py            # full run (~1-2 min with the compile cache warm)
+    python benchmarks/single_run.py --quick    # smoke run: one round
 
-The first run compiles one heyoka integrator per tolerance of the scan and orbit (cached on
-disk under ``tethersim.integrate.cache_directory()``); later runs take well under a minute.
-
-The last line printed is the speed ratio.
+The first run compiles one heyoka integrator per tolerance of the scan and orbit (62, cached
+on disk under ``tethersim.integrate.cache_directory()``); it takes a few minutes more.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
-import math
 import statistics
-import subprocess
 import sys
-import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from scipy.integrate import solve_ivp
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from tethersim.integrate import EllipticOrbit, Problem, SolverSettings, Trajectory, run
-from tethersim.model import equations
-from tethersim.model.parameters import CENTRAL_BODIES
-from tethersim.scenario import Scenario
+import tethersim  # noqa: E402
+from tethersim.integrate import run  # noqa: E402
 
-REPO = Path(__file__).resolve().parent.parent
-DEMO = REPO / "examples" / "demo.toml"
+from baselines import (  # noqa: E402
+    BASELINES,
+    dop853_script,
+    error,
+    load_average,
+    loosest_matching,
+    on_grid,
+    output_grid,
+    paired_times,
+    plain_system,
+    reference_problems,
+    with_tolerance,
+)
+
 REFERENCE_RTOL = 1e-13
 CHECK_RTOL = 1e-12
 CHECK_TOLERANCE = 1e-16
-HEYOKA_TOLERANCES = tuple(m * 10.0**-k for k in range(8, 19) for m in (5.0, 2.0, 1.0))[1:]
-COLD_START_GOAL = 1.5  # s
-SPEED_GOAL = 80.0
-
-
-# -- the reference deployment ---------------------------------------------------------------
-
-
-def reference_problems() -> dict[str, Problem]:
-    """The demo deployment on a circular and on an elliptic orbit.
-
-    Returns
-    -------
-    dict of str to Problem
-        ``"circular"``: the demo as written (330 km). ``"elliptic"``: the same deployment on
-        the orbit of perigee 300 km and apogee 360 km, starting at perigee.
-    """
-    demo = Scenario.from_toml(DEMO).to_problem()
-    earth = CENTRAL_BODIES["earth"]
-    orbit = EllipticOrbit.from_perigee_apogee(earth.mu, earth.radius + 300e3, earth.radius + 360e3, 0.0)
-    assert demo.formulation == "coupled" and demo.law.name == "linear_feedback"
-    return {"circular": demo, "elliptic": dataclasses.replace(demo, orbit=orbit)}
-
-
-def with_tolerance(problem: Problem, tolerance: float) -> Problem:
-    """The problem on the heyoka engine at ``tolerance``."""
-    return dataclasses.replace(problem, solver=SolverSettings(engine="heyoka", tolerance=tolerance))
-
-
-def output_grid(problem: Problem) -> np.ndarray:
-    """Output times [s] after t = 0: every ``output_step``, and the end time."""
-    n = int(math.floor(problem.duration / problem.output_step + 1e-9))
-    grid = np.arange(1, n + 1) * problem.output_step
-    if grid[-1] < problem.duration * (1 - 1e-12):
-        grid = np.append(grid, problem.duration)
-    return grid
-
-
-# -- the plain scipy script -------------------------------------------------------------------
+BASELINE_RTOLS = (1e-6, 1e-8, 1e-10)
+HEYOKA_TOLERANCES = tuple(m * 10.0**-k for k in range(5, 16) for m in (5.0, 2.0, 1.0))[1:]
+#: Goals of ``simulate`` against each baseline (times faster, per trajectory, equal error).
+GOALS = {"DOP853": 60.0, "odeint": 12.0}
 
 
 @dataclass
-class ScriptResult:
-    """What the script returns: the output grid and the tether coordinates on it."""
+class Row:
+    """One baseline at one tolerance, against tethersim at the matching tolerance."""
 
-    time: np.ndarray
-    l: np.ndarray
-    phi: np.ndarray
-    alpha: np.ndarray
-    n_rhs: int
-    n_switches: int
+    case: str
+    baseline: str
+    rtol: float
+    baseline_error: float
+    tolerance: float
+    heyoka_error: float
+    matched: bool
+    heyoka_steps: int
+    baseline_rhs: int
+    baseline_time: float = 0.0
+    run_time: float = 0.0
+    simulate_time: float = 0.0
+    run_ratio: float = 0.0
+    simulate_ratio: float = 0.0
+    load: str = ""
 
+    @property
+    def goal(self) -> float:
+        return GOALS[self.baseline]
 
-def scipy_script(problem: Problem, rtol: float) -> ScriptResult:
-    """Integrate ``problem`` the way a plain script would, with ``solve_ivp`` DOP853.
-
-    Parameters
-    ----------
-    problem : Problem
-        A ``linear_feedback`` deployment (circular or elliptic orbit) with ``on_slack = "clip"``.
-    rtol : float
-        Relative tolerance; ``atol`` is ``rtol`` times a scale of each component (``l_c`` for
-        lengths, the orbit radius for ``r``, 1 rad for angles, times ``omega`` for rates).
-
-    Returns
-    -------
-    ScriptResult
-    """
-    p = problem.params
-    law = problem.law
-    a, b, c, l_c = law.a, law.b, law.c, law.l_c
-    omega = problem.reference_rate()
-    m = p.m1_0 + p.m2
-    elliptic = problem.orbit.kind == "elliptic"
-    acc = equations(problem.formulation, "elliptic" if elliptic else "circular").accelerations
-    if elliptic:
-        o = problem.orbit
-        params = (p.m1_0, p.m2, p.rho, p.Ix, p.Iy, p.Iz, p.Delta, p.mu)
-        y0 = [o.r, o.r_dot, o.theta, o.theta_dot]
-        scale = [o.r, o.r * omega, 1.0, omega]
-    else:
-        params = (p.m1_0, p.m2, p.rho, p.Ix, p.Iy, p.Iz, p.Delta, omega)
-        y0, scale = [], []
-    i = problem.initial
-    y0 += [i.l, i.l_dot, i.phi, i.phi_dot, i.alpha, i.alpha_dot]
-    scale += [l_c, l_c * omega, 1.0, omega, 1.0, omega]
-    k = 4 if elliptic else 0  # index of l in the state
-
-    def demand(t, y):
-        # Linear feedback P = m_star omega^2 [a (l - l_c) + b l_dot / omega + c l_c], with
-        # I_C = m_star l^2 and m_star = (2 m1 + m_t)(2 m2 + m_t) / (4 m) - m_t / 6.
-        l, l_dot = y[k], y[k + 1]
-        m_t = p.rho * l
-        m_star = (2 * (p.m1_0 - m_t) + m_t) * (2 * p.m2 + m_t) / (4 * m) - m_t / 6
-        return m_star * omega**2 * (a * (l - l_c) + b * l_dot / omega + c * l_c)
-
-    def rhs(t, y, on):
-        y = y.tolist()  # Python floats: arithmetic on numpy scalars is several times slower
-        tension = demand(t, y) if on else 0.0
-        dd = acc(y, params, tension, math)
-        out = []
-        for rate, second in zip(y[1::2], dd):
-            out += [rate, second]
-        return out
-
-    def slack(t, y, on):
-        return demand(t, y)
-
-    slack.terminal = True
-
-    grid = output_grid(problem)
-    atol = rtol * np.array(scale)
-    t, y = 0.0, np.array(y0)
-    on = demand(t, y) >= 0.0
-    times, states, n_rhs, n_switches = [], [], 0, 0
-    while True:
-        # Taut: stop where the demand falls through zero; slack: where it rises through zero.
-        slack.direction = -1.0 if on else 1.0
-        sol = solve_ivp(rhs, (t, problem.duration), y, method="DOP853", t_eval=grid[grid > t],
-                        events=slack, args=(on,), rtol=rtol, atol=atol)
-        times.append(sol.t)
-        states.append(sol.y)
-        n_rhs += sol.nfev
-        if sol.status != 1:
-            break
-        t, y, on = float(sol.t_events[0][0]), sol.y_events[0][0], not on
-        n_switches += 1
-    if sol.status != 0:
-        raise RuntimeError(f"solve_ivp failed: {sol.message}")
-    y_all = np.concatenate(states, axis=1)
-    return ScriptResult(np.concatenate(times), y_all[k], y_all[k + 2], y_all[k + 4], n_rhs, n_switches)
-
-
-# -- accuracy -------------------------------------------------------------------------------
-
-
-def on_grid(trajectory: Trajectory, grid: np.ndarray) -> ScriptResult:
-    """The tether coordinates of a tethersim trajectory at the output grid (event rows dropped)."""
-    rows = np.searchsorted(trajectory.time, grid)
-    rows = np.minimum(rows, trajectory.time.size - 1)
-    if not np.array_equal(trajectory.time[rows], grid):
-        raise RuntimeError("the trajectory does not hold every output time")
-    s = trajectory.state[rows]
-    return ScriptResult(grid, s[:, 4], s[:, 6], s[:, 8], trajectory.n_steps, 0)
-
-
-def error(result: ScriptResult, reference: ScriptResult, l_scale: float) -> float:
-    """Largest of |phi - phi_ref|, |alpha - alpha_ref| [rad] and |l - l_ref| / l_scale on the grid."""
-    if not np.array_equal(result.time, reference.time):
-        raise RuntimeError("the two results are not on the same grid")
-    return float(max(np.max(np.abs(result.phi - reference.phi)),
-                     np.max(np.abs(result.alpha - reference.alpha)),
-                     np.max(np.abs(result.l - reference.l)) / l_scale))
-
-
-# -- timing -----------------------------------------------------------------------------------
-
-
-def interleaved_times(fast: Callable[[], object], slow: Callable[[], object], rounds: int,
-                      fast_per_round: int) -> tuple[list[float], list[float]]:
-    """Wall times [s] of ``slow`` once and ``fast`` ``fast_per_round`` times, in each of ``rounds``."""
-    fast_times, slow_times = [], []
-    for _ in range(rounds):
-        start = time.perf_counter()
-        slow()
-        slow_times.append(time.perf_counter() - start)
-        for _ in range(fast_per_round):
-            start = time.perf_counter()
-            fast()
-            fast_times.append(time.perf_counter() - start)
-    return fast_times, slow_times
-
-
-COLD_START_CHILD = """
-import json, sys, time
-t_spawn = float(sys.argv[1])
-t0 = time.time()
-import heyoka, tethersim, tethersim.simulation
-t1 = time.time()
-ds = tethersim.simulate(sys.argv[2])
-t2 = time.time()
-print(json.dumps({"interpreter": t0 - t_spawn, "imports": t1 - t0, "simulate": t2 - t1,
-                  "first_result": t2 - t_spawn, "status": ds.attrs.get("status", "?")}))
-"""
-
-
-def cold_start(repeats: int) -> dict[str, Any]:
-    """Median times [s] of a fresh interpreter running ``tethersim.simulate(demo)`` once.
-
-    The first subprocess warms the disk cache and is not counted. ``first_result`` runs from
-    just before the spawn to the return of ``simulate``; ``imports`` is ``import heyoka,
-    tethersim, tethersim.simulation``; ``simulate`` is the first call (its lazy imports, the
-    cache load, the integration and the Dataset).
-    """
-    samples = []
-    for _ in range(repeats + 1):
-        proc = subprocess.run([sys.executable, "-c", COLD_START_CHILD, repr(time.time()), str(DEMO)],
-                              capture_output=True, text=True, check=True, cwd=REPO)
-        samples.append(json.loads(proc.stdout.strip().splitlines()[-1]))
-    samples = samples[1:]
-    out = {key: statistics.median(s[key] for s in samples) for key in ("interpreter", "imports", "simulate", "first_result")}
-    out["status"] = samples[0]["status"]
-    return out
-
-
-# -- the benchmark ----------------------------------------------------------------------------
+    @property
+    def met(self) -> bool:
+        """Whether ``simulate`` reached its goal at equal error."""
+        return self.matched and self.simulate_ratio >= self.goal
 
 
 @dataclass
 class Case:
-    """Measured numbers of one orbit."""
+    """The accuracy of every side on one problem, and the rows timed on it."""
 
     name: str
-    scipy_error: float
-    heyoka_tolerance: float
-    heyoka_error: float
-    scipy_time: float
-    heyoka_time: float
-    best_ratio: float
-    paired_ratio: float
-    heyoka_engine_time: float
-    heyoka_steps: int
-    scipy_rhs: int
-    scan: dict[float, float]
-    script_check: float
+    reference_rtol: float
+    check_rtol: float
+    reference_check: float
+    check_tolerance: float
     heyoka_check: float
-
-    @property
-    def matched(self) -> bool:
-        """Whether heyoka reached the script's error at some tolerance of the scan."""
-        return self.heyoka_error <= self.scipy_error
-
-    @property
-    def ratio(self) -> float:
-        """The median over the timing rounds of the round's script time over the median heyoka
-        time of the same round (a slow spell of the machine that spans a round cancels)."""
-        return self.paired_ratio
+    scan: dict[float, float]
+    rows: list[Row] = field(default_factory=list)
 
 
-def benchmark_case(name: str, problem: Problem, rtol: float, rounds: int, heyoka_per_round: int) -> Case:
-    """Match the accuracy of the two sides on one problem, then time them warm.
-
-    Parameters
-    ----------
-    name : str
-    problem : Problem
-    rtol : float
-        Relative tolerance of the scipy script.
-    rounds, heyoka_per_round : int
-        Timing rounds; each runs the script once and heyoka ``heyoka_per_round`` times.
-
-    Returns
-    -------
-    Case
-    """
+def accuracy(name: str, problem: Any, rtols: Sequence[float] = BASELINE_RTOLS,
+             tolerances: Sequence[float] = HEYOKA_TOLERANCES, reference_rtol: float = REFERENCE_RTOL,
+             check_rtol: float = CHECK_RTOL, check_tolerance: float = CHECK_TOLERANCE) -> Case:
+    """The errors of the baselines at ``rtols`` and of heyoka at ``tolerances``, and the
+    heyoka tolerance that matches each baseline (the loosest whose error is no worse).
+    The reference is DOP853 at ``reference_rtol``, checked by DOP853 at ``check_rtol`` and
+    heyoka at ``check_tolerance``."""
     grid = output_grid(problem)
     l_scale = problem.law.l_c
-    reference = scipy_script(problem, REFERENCE_RTOL)
-    script_check = error(scipy_script(problem, CHECK_RTOL), reference, l_scale)
-    heyoka_check = error(on_grid(run(with_tolerance(problem, CHECK_TOLERANCE)), grid), reference, l_scale)
-    script = scipy_script(problem, rtol)  # also the warm-up of the script
-    scipy_error = error(script, reference, l_scale)
+    system = plain_system(problem)
+    reference = dop853_script(problem, reference_rtol, system)
+    reference_check = error(dop853_script(problem, check_rtol, system), reference, l_scale)
+    heyoka_check = error(on_grid(run(with_tolerance(problem, check_tolerance)), grid), reference, l_scale)
+    trajectories = {tol: run(with_tolerance(problem, tol)) for tol in tolerances}
+    scan = {tol: error(on_grid(tr, grid), reference, l_scale) for tol, tr in trajectories.items()}
+    case = Case(name, reference_rtol, check_rtol, reference_check, check_tolerance, heyoka_check, scan)
+    for baseline, script in BASELINES.items():
+        for rtol in rtols:
+            result = script(problem, rtol, system)
+            baseline_error = error(result, reference, l_scale)
+            tolerance, matched = loosest_matching(scan, baseline_error)
+            case.rows.append(Row(name, baseline, rtol, baseline_error, tolerance, scan[tolerance], matched,
+                                 trajectories[tolerance].n_steps, result.n_rhs))
+    return case
 
-    scan = {tol: error(on_grid(run(with_tolerance(problem, tol)), grid), reference, l_scale)
-            for tol in HEYOKA_TOLERANCES}
-    matching = [tol for tol in HEYOKA_TOLERANCES if scan[tol] <= scipy_error]
-    tolerance = max(matching) if matching else min(HEYOKA_TOLERANCES)
-    fast = with_tolerance(problem, tolerance)
-    trajectory = run(fast)  # warm-up: the compiled integrator is now in memory
 
-    engine_times: list[float] = []
+def time_rows(problem: Any, case: Case, rounds: int, per_round: int) -> None:
+    """Time each row of ``case``: its baseline against ``run`` and ``simulate`` at its tolerance."""
+    system = plain_system(problem)
+    for row in case.rows:
+        fast = with_tolerance(problem, row.tolerance)
+        run(fast)
+        tethersim.simulate(fast)  # warm: the integrator in memory, the lazy imports done
+        script = BASELINES[row.baseline]
+        paired = paired_times(lambda: script(problem, row.rtol, system),
+                              {"run": lambda: run(fast), "simulate": lambda: tethersim.simulate(fast)},
+                              rounds, per_round)
+        row.baseline_time = statistics.median(paired.slow)
+        row.run_time, row.simulate_time = paired.median("run"), paired.median("simulate")
+        row.run_ratio, row.simulate_ratio = paired.ratio("run"), paired.ratio("simulate")
+        row.load = load_average()
 
-    def heyoka_run() -> None:
-        engine_times.append(run(fast).wall_time)
 
-    heyoka_times, scipy_times = interleaved_times(heyoka_run, lambda: scipy_script(problem, rtol),
-                                                  rounds, heyoka_per_round)
-    paired = [script_time / statistics.median(heyoka_times[i * heyoka_per_round:(i + 1) * heyoka_per_round])
-              for i, script_time in enumerate(scipy_times)]
-    return Case(name, scipy_error, tolerance, scan[tolerance], statistics.median(scipy_times),
-                statistics.median(heyoka_times), min(scipy_times) / min(heyoka_times), statistics.median(paired),
-                statistics.median(engine_times), trajectory.n_steps, script.n_rhs, scan, script_check,
-                heyoka_check)
+def worst(rows: Sequence[Row]) -> Row:
+    """The row whose ``simulate`` ratio is smallest against its goal (an unmatched row first)."""
+    return min(rows, key=lambda r: (r.matched, r.simulate_ratio / r.goal))
+
+
+def verdict(row: Row) -> str:
+    """The last line: the worst ``simulate`` ratio, where it is, and whether its goal is met."""
+    note = "" if row.matched else " (heyoka did not reach the baseline's error: the ratio overstates its speed)"
+    return (f"worst simulate ratio: {row.case}, {row.baseline} at rtol {row.rtol:.0e}: {row.simulate_ratio:.1f}x "
+            f"(goal {row.goal:.0f}x): {'met' if row.met else 'NOT met'}{note}")
+
+
+def report(cases: Sequence[Case], rounds: int, per_round: int, quick: bool) -> list[str]:
+    """The printed lines; the last one is :func:`verdict` of the worst row."""
+    lines = [f"tethersim single-run benchmark: demo deployment, coupled, 3 orbits ({'quick' if quick else 'full'}; "
+             f"python {sys.version.split()[0]}; {load_average()} at the end)",
+             "error = max over the 10 s grid of |dphi|, |dalpha| [rad], |dl|/l_c against DOP853 at a tight rtol", ""]
+    for case in cases:
+        lines.append(f"{case.name}: reference DOP853 at rtol {case.reference_rtol:g}; checks: DOP853 at rtol {case.check_rtol:g} {case.reference_check:.1e}, "
+                     f"heyoka at tol {case.check_tolerance:g} {case.heyoka_check:.1e}")
+        lines.append("  heyoka scan (tol:error): " + "  ".join(f"{t:.0e}:{e:.1e}" for t, e in case.scan.items()))
+    lines.append("")
+    header = (f"{'orbit':<9} {'baseline':<8} {'rtol':>6} {'error':>8} {'rhs':>6} | {'heyoka tol':>10} {'error':>8} "
+              f"{'steps':>5} | {'base [ms]':>9} {'run [ms]':>8} {'sim [ms]':>8} | {'run x':>6} {'sim x':>6} "
+              f"{'goal':>5} {'simulate':>8} | load 1/5/15 min")
+    lines += [header, "-" * len(header)]
+    for case in cases:
+        for r in case.rows:
+            lines.append(
+                f"{r.case:<9} {r.baseline:<8} {r.rtol:>6.0e} {r.baseline_error:>8.1e} {r.baseline_rhs:>6d} | "
+                f"{r.tolerance:>10.0e} {r.heyoka_error:>8.1e}{'' if r.matched else '*'} {r.heyoka_steps:>5d} | "
+                f"{1e3 * r.baseline_time:>9.1f} {1e3 * r.run_time:>8.2f} {1e3 * r.simulate_time:>8.2f} | "
+                f"{r.run_ratio:>5.0f}x {r.simulate_ratio:>5.1f}x {r.goal:>4.0f}x {'met' if r.met else 'NOT met':>8} | "
+                f"{r.load.removeprefix('load ')}")
+    rows = [r for case in cases for r in case.rows]
+    if not all(r.matched for r in rows):
+        lines.append("* heyoka did not reach the baseline's error at any tolerance of the scan")
+    lines.append(f"rhs: right-hand sides of the baseline; steps: heyoka's; times: medians; ratios: median over "
+                 f"{rounds} rounds of the baseline / the median tethersim time of the round ({per_round} runs "
+                 f"of each per round); run = tethersim.integrate.run, sim = tethersim.simulate")
+    lines.append("")
+    lines.append(verdict(worst(rows)))
+    return lines
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Run the benchmark and print a table; the last line is the speed ratio."""
+    """Run the benchmark and print its table; the last line is the worst ratio against its goal."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="smoke run: fewer repeats")
-    parser.add_argument("--rtol", type=float, default=1e-10, help="rtol of the scipy script (default 1e-10)")
+    parser.add_argument("--quick", action="store_true", help="smoke run: one round")
     args = parser.parse_args(argv)
-    rounds, per_round, cold_repeats = (1, 5, 1) if args.quick else (9, 6, 3)
-
-    cases = [benchmark_case(name, problem, args.rtol, rounds, per_round)
-             for name, problem in reference_problems().items()]
-    cold = cold_start(cold_repeats)
-
-    print(f"tethersim single-run benchmark: demo deployment, coupled, 3 orbits"
-          f" ({'quick' if args.quick else 'full'}; python {sys.version.split()[0]})")
-    print(f"error = max over the 10 s grid of |dphi|, |dalpha| [rad], |dl|/l_c against the script at rtol {REFERENCE_RTOL:g}")
-    print()
-    for case in cases:
-        print(f"{case.name}: reference checks: script at rtol {CHECK_RTOL:g} {case.script_check:.1e}, "
-              f"heyoka at tol {CHECK_TOLERANCE:g} {case.heyoka_check:.1e}")
-        scan = "  ".join(f"{tol:.0e}:{err:.1e}" for tol, err in case.scan.items())
-        print(f"  heyoka tolerance scan (tol:error): {scan}")
-    print()
-    header = f"{'orbit':<9} {'scipy rtol':>10} {'error':>8} {'heyoka tol':>10} {'error':>8} " \
-             f"{'scipy [ms]':>10} {'heyoka [ms]':>11} {'engine [ms]':>11} {'steps':>6} {'rhs calls':>9} {'ratio':>7} {'(min)':>6}"
-    print(header)
-    print("-" * len(header))
-    for c in cases:
-        print(f"{c.name:<9} {args.rtol:>10.0e} {c.scipy_error:>8.1e} {c.heyoka_tolerance:>10.0e} {c.heyoka_error:>8.1e} "
-              f"{1e3 * c.scipy_time:>10.1f} {1e3 * c.heyoka_time:>11.2f} {1e3 * c.heyoka_engine_time:>11.2f} "
-              f"{c.heyoka_steps:>6d} {c.scipy_rhs:>9d} {c.ratio:>6.0f}x{'' if c.matched else '*'} {c.best_ratio:>5.0f}x")
-    if not all(c.matched for c in cases):
-        print("* heyoka did not reach the script's error at any tolerance of the scan: the ratio compares "
-              "a less accurate heyoka run and overstates its speed")
-    print("heyoka [ms]: one call of tethersim.integrate.run; engine [ms]: its integration part (Trajectory.wall_time)")
-    print(f"timing: {rounds} rounds of one scipy run and {per_round} heyoka runs, after a warm-up; times are medians; "
-          "ratio: median over the rounds of scipy / heyoka within the round; (min): ratio of the fastest runs")
-    print()
-    verdict = "within" if cold["first_result"] <= COLD_START_GOAL else "NOT within"
-    print(f"cold start (fresh interpreter, disk cache warm, median of {cold_repeats}): first result of "
-          f"simulate('examples/demo.toml') after {cold['first_result']:.2f} s, {verdict} {COLD_START_GOAL} s "
-          f"[interpreter {cold['interpreter']:.2f} s, import heyoka+tethersim {cold['imports']:.2f} s, "
-          f"first simulate {cold['simulate']:.2f} s; status {cold['status']}]")
-    slow = [c.name for c in cases if c.ratio < SPEED_GOAL]
-    print(f"speed goal {SPEED_GOAL:.0f}x per trajectory: {'met' if not slow else 'NOT met for ' + ', '.join(slow)}")
-    print("speed ratio (scipy/heyoka, warm, per trajectory, equal error): "
-          + ", ".join(f"{c.name} {c.ratio:.0f}x{'' if c.matched else ' (error not matched)'}" for c in cases))
+    rounds, per_round = (1, 1) if args.quick else (9, 3)
+    cases = []
+    for name, problem in reference_problems().items():
+        case = accuracy(name, problem)
+        time_rows(problem, case, rounds, per_round)
+        cases.append(case)
+    print("\n".join(report(cases, rounds, per_round, args.quick)))
 
 
 if __name__ == "__main__":

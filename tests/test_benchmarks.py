@@ -1,0 +1,106 @@
+"""The benchmarks' bookkeeping, on a short run, so that a broken benchmark fails the tests.
+
+No time is checked here: the benchmarks print speeds, the tests check what they compare.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import baselines  # noqa: E402
+import overhead  # noqa: E402
+import single_run  # noqa: E402
+
+#: Long enough to end the demo's slack phase and re-tension [s].
+SHORT = 900.0
+
+
+@pytest.fixture(scope="module")
+def short_demo():
+    return dataclasses.replace(baselines.reference_problems()["circular"], duration=SHORT)
+
+
+@pytest.fixture(scope="module")
+def short_case(short_demo):
+    # Tolerances the demo's tests compile anyway (1e-14 is the demo's own, 1e-15 the engine tests').
+    case = single_run.accuracy("circular", short_demo, rtols=(1e-6,), tolerances=(1e-14, 1e-15),
+                               reference_rtol=1e-12, check_rtol=1e-11, check_tolerance=1e-15)
+    single_run.time_rows(short_demo, case, rounds=1, per_round=1)
+    return case
+
+
+def test_the_elliptic_variant_is_the_demo_on_another_orbit() -> None:
+    problems = baselines.reference_problems()
+    circular, elliptic = problems["circular"], problems["elliptic"]
+    assert elliptic.orbit.kind == "elliptic"
+    assert dataclasses.replace(elliptic, orbit=circular.orbit) == circular
+
+
+def test_the_loosest_matching_tolerance_is_picked() -> None:
+    scan = {1e-6: 1e-3, 1e-8: 1e-5, 1e-10: 1e-7}
+    assert baselines.loosest_matching(scan, 2e-5) == (1e-8, True)
+
+
+def test_an_unmatched_error_picks_the_most_accurate_tolerance() -> None:
+    scan = {1e-6: 1e-3, 1e-8: 1e-5, 1e-10: 1e-7}
+    assert baselines.loosest_matching(scan, 1e-9) == (1e-10, False)
+
+
+def test_the_paired_ratio_is_the_median_of_the_rounds_ratios() -> None:
+    # Rounds of ratios 10, 20 and 40 (the third round slow on both sides): median 20.
+    assert baselines.paired_ratio([10.0, 20.0, 80.0], [[1.0], [0.5, 1.5], [2.0]]) == 20.0
+
+
+@pytest.mark.parametrize("name", ["DOP853", "odeint"])
+def test_the_plain_scripts_follow_the_reference(short_demo, name: str) -> None:
+    # Both scripts at rtol 1e-8 against DOP853 at 1e-12: their errors are of order 1e-7 on
+    # the full demo (the benchmark's table), far below 1e-4 on this shorter run.
+    reference = baselines.dop853_script(short_demo, 1e-12)
+    result = baselines.BASELINES[name](short_demo, 1e-8)
+    assert baselines.error(result, reference, short_demo.law.l_c) < 1e-4
+
+
+def test_each_row_is_timed_at_a_tolerance_no_less_accurate_than_its_baseline(short_case) -> None:
+    assert all(row.heyoka_error <= row.baseline_error for row in short_case.rows if row.matched)
+
+
+def test_each_row_has_both_ratios(short_case) -> None:
+    assert all(math.isfinite(r.run_ratio) and r.run_ratio > 0 and math.isfinite(r.simulate_ratio)
+               and r.simulate_ratio > 0 for r in short_case.rows)
+
+
+def test_the_last_line_is_the_worst_simulate_ratio_against_its_goal(short_case) -> None:
+    lines = single_run.report([short_case], rounds=1, per_round=1, quick=True)
+    worst = min(short_case.rows, key=lambda r: (r.matched, r.simulate_ratio / r.goal))
+    assert lines[-1] == single_run.verdict(worst)
+
+
+def test_the_verdict_names_the_case_baseline_tolerance_and_goal() -> None:
+    row = single_run.Row("elliptic", "odeint", 1e-8, 2e-7, 2e-10, 1e-7, True, 300, 4900, simulate_ratio=5.0)
+    assert single_run.verdict(row) == "worst simulate ratio: elliptic, odeint at rtol 1e-08: 5.0x (goal 12x): NOT met"
+
+
+def test_progress_steps_are_counted_both_ways(short_demo) -> None:
+    without, with_callback, n_calls = overhead.steps_with_progress(short_demo)
+    assert without > 0 and with_callback > 0 and n_calls > 0
+
+
+def test_the_scipy_engine_right_hand_side_is_the_plain_scripts(short_demo) -> None:
+    # The comparison of (d) is between the same equations: at a recorded taut state, the
+    # engine's derivatives of the physical state equal the plain script's. The script writes
+    # m_star in another order of operations (a few ulps); the accelerations are sums of
+    # terms of one sign mostly, so 1e-12 relative (~4500 ulps) bounds the difference.
+    rhs, calls = overhead.scipy_right_hand_side(short_demo)
+    plain = baselines.plain_system(short_demo)
+    t, y = calls[-1]
+    assert plain.demand(t, y) > 0.0
+    n = len(plain.y0)
+    np.testing.assert_allclose(rhs(t, y)[:n], plain.rhs(t, y[:n], True), rtol=1e-12, atol=0.0)
