@@ -191,8 +191,12 @@ def rhs_per_call(rounds: int, repeats: int) -> tuple[Result, str]:
     old, _ = scipy_right_hand_side(problem, generated=False)
     plain = plain_system(problem)
     n = len(plain.y0)
-    if not all(plain.demand(t, y) > 0.0 for t, y in calls):
+    # The propagation starts where the demand rises through zero (located to round-off):
+    # only the states where the law is on, which both sides then evaluate.
+    taut = [(t, y) for t, y in calls if plain.demand(t, y) > 0.0]
+    if len(taut) < len(calls) // 2:
         raise RuntimeError("the last propagation of the demo is not taut: the plain script would compute no law")
+    calls = taut
     plain_calls = [(t, y[:n].copy(), True) for t, y in calls]  # the physical state only, taut
     per_call(new, calls, 2), per_call(old, calls, 2), per_call(plain.rhs, plain_calls, 2)  # warm
     new_times, old_times, plain_times = [], [], []
@@ -218,10 +222,12 @@ def main(argv: list[str] | None = None) -> None:
     rounds, per_round, processes, rhs_rounds, repeats = (2, 2, 2, 2, 5) if args.quick else (15, 5, 5, 9, 50)
     print(f"tethersim overhead benchmark ({'quick' if args.quick else 'full'}; python {sys.version.split()[0]}; "
           f"{load_average()} at the start)")
-    results = [simulate_against_run(rounds, per_round), progress_steps(), cli_against_imports(processes)]
+    results = []
+    for measure in (lambda: simulate_against_run(rounds, per_round), progress_steps,
+                    lambda: cli_against_imports(processes)):
+        results.append(measure())
+        print(results[-1].line(), flush=True)
     rhs, before = rhs_per_call(rhs_rounds, repeats)
-    for result in results:
-        print(result.line())
     print(rhs.line())
     print(before)
     results.append(rhs)

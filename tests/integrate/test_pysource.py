@@ -20,8 +20,8 @@ from tethersim.control.tension import (
     UniformDeployment,
 )
 from tethersim.integrate import ScipyEngine
-from tethersim.integrate.engines import _callable_event
-from tethersim.integrate.pysource import DEMAND_EVENTS, python_system
+from tethersim.integrate.engines import DEMAND_EVENTS, _callable_event
+from tethersim.integrate.pysource import python_system
 from tethersim.integrate.system import Modes, PhaseSystem, Scaling
 from tethersim.model import FORMS, FORMULATIONS
 from tethersim.model.parameters import Parameters

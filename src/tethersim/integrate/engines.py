@@ -651,6 +651,9 @@ def _outcome_name(code: int, event_names: tuple[str, ...]) -> str:
     return "failed"
 
 
+#: Events whose function is the demand of a Python-callable law, when the law is one.
+DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
+
 #: scipy's smallest relative tolerance (100 machine epsilons); smaller requests are raised to it.
 RTOL_FLOOR = 100 * np.finfo(float).eps
 
@@ -715,7 +718,7 @@ class ScipyEngine:
                 return system.right_hand_side(math, t, y, pars, tension_override=tension_function(t, y))
         slow_events = {}
         for spec in system.events():
-            if tension_function is not None and spec.name in ("tension_zero", "demand_floor", "demand_ceiling"):
+            if tension_function is not None and spec.name in DEMAND_EVENTS:
                 slow_events[spec.name] = _callable_event(system, spec.name, tension_function, pars)
             else:
                 slow_events[spec.name] = (lambda t, y, spec=spec: spec.function(math, t, y, pars))

@@ -3,9 +3,10 @@
 :meth:`PhaseSystem.right_hand_side` builds the derivatives from the generated equations,
 the law, the deployer's limits and the attitude controller, through several layers of
 Python (lists of parameters, a law context, generic helpers): evaluated with ``math`` at
-every call of the scipy engine it costs about ten times the arithmetic it does. This module
-runs those functions once per system signature over recording values instead of floats, and
-writes what they compute as the source of one flat Python function:
+every call of the scipy engine it cost five to nine times a plain script's right-hand side
+of the same equations (``benchmarks/overhead.py``). This module runs those functions once
+per system signature over recording values instead of floats, and writes what they compute
+as the source of one flat Python function:
 
 - values of the runtime parameters alone (``omega**2``, ``1 / (m1_0 + m2)``) are recorded by
   the heyoka engine's machinery (:class:`tethersim.integrate.engines._Constants`) and
@@ -31,13 +32,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from tethersim.integrate.engines import _Constants, _literal
+from tethersim.integrate.engines import DEMAND_EVENTS, _Constants, _literal
 from tethersim.integrate.system import PhaseSystem
 
 __all__ = ["PythonSystem", "python_system"]
-
-#: Events that a Python-callable law replaces by its demand (see ``ScipyEngine``).
-DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
 
 
 class _Value:
@@ -277,7 +275,7 @@ def python_system(system: PhaseSystem, n_pars: int, callable_law: bool) -> Pytho
 
 def _build_source(writer: _Writer, constants: _Constants, functions: list[tuple[str, list[str], list[str], str]],
                   event_names: list[str], state_names: list[str]) -> str:
-    """The source of ``build(p, demand)``."""
+    """The source of ``build(p, demand, slow_rhs, slow_events)`` (see :class:`PythonSystem`)."""
     lines = ["def build(p, demand, slow_rhs, slow_events):"]
     # math's functions as local names of build, closure names of the functions below
     # (bound before the constants, whose function reads the same names).
