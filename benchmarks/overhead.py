@@ -207,10 +207,12 @@ def rhs_per_call(rounds: int, repeats: int) -> tuple[Result, str]:
     ratio = paired_ratio(new_times, [[t] for t in plain_times])
     old_ratio = paired_ratio(old_times, [[t] for t in plain_times])
     load = load_average()
-    detail = (f"generated {1e6 * statistics.median(new_times):.2f} us, plain script {1e6 * statistics.median(plain_times):.2f} us "
-              f"per call, {len(calls)} recorded states, {rounds} rounds")
-    before = (f"    before: the system's functions at every call {1e6 * statistics.median(old_times):.2f} us per call, "
-              f"{old_ratio:.2f}x the plain script [{load}]")
+    detail = (f"generated {1e6 * statistics.median(new_times):.2f} us, plain script "
+              f"{1e6 * statistics.median(plain_times):.2f} us per call (fastest rounds {1e6 * min(new_times):.2f} "
+              f"and {1e6 * min(plain_times):.2f} us: {min(new_times) / min(plain_times):.2f}x), {len(calls)} recorded "
+              f"states, {rounds} rounds")
+    before = (f"    before: the system's functions at every call {1e6 * statistics.median(old_times):.2f} us per call "
+              f"(fastest {1e6 * min(old_times):.2f} us), {old_ratio:.2f}x the plain script [{load}]")
     return Result("(d) scipy engine right-hand side / plain inlined script, per call", ratio,
                   GOALS["scipy_rhs_vs_plain"], ratio <= GOALS["scipy_rhs_vs_plain"], detail, load), before
 

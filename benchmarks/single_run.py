@@ -20,8 +20,8 @@ written inline, Python floats):
 **At equal achieved error.** Each baseline runs at ``rtol`` 1e-6, 1e-8 and 1e-10 (``atol``
 ``rtol`` times a scale per component). Its error is the largest of ``|phi - phi_ref|``,
 ``|alpha - alpha_ref|`` [rad] and ``|l - l_ref| / l_c`` over the 10 s output grid, against
-DOP853 at ``rtol = 1e-13``. heyoka runs at the loosest tolerance of the scan 1e-5, 5e-6, 2e-6,
-1e-6, ..., 1e-15 whose error is no worse; that is what is timed against that baseline. Two
+DOP853 at ``rtol = 1e-13``. heyoka runs at the loosest tolerance of the scan 2e-5, 1e-5, 5e-6,
+2e-6, ..., 1e-15 whose error is no worse; that is what is timed against that baseline. Two
 checks of the reference are printed (DOP853 at 1e-12 and heyoka at 1e-16 against it).
 
 **Timing.** For each case, baseline and tolerance, ``rounds`` rounds of one baseline run and
@@ -38,7 +38,7 @@ Run from the repository root::
     python benchmarks/single_run.py            # full run (~1-2 min with the compile cache warm)
     python benchmarks/single_run.py --quick    # smoke run: one round
 
-The first run compiles one heyoka integrator per tolerance of the scan and orbit (62, cached
+The first run compiles one heyoka integrator per tolerance of the scan and orbit (66, cached
 on disk under ``tethersim.integrate.cache_directory()``); it takes a few minutes more.
 """
 
