@@ -279,11 +279,13 @@ def test_progress_reaches_one(make_problem) -> None:
     assert seen[-1] == 1.0 and seen == sorted(seen)
 
 
-@pytest.fixture(scope="module")
-def demo_with_and_without_progress():
+@pytest.fixture(scope="module", params=["heyoka", "scipy"])
+def demo_with_and_without_progress(request):
     from tethersim.io.scenario import Scenario
 
     problem = Scenario.from_toml(Path(__file__).resolve().parents[2] / "examples" / "demo.toml").to_problem()
+    problem = replace(problem, duration=problem.duration / 3,  # one orbit: the scipy engine is slow
+                      solver=replace(problem.solver, engine=request.param))
     seen: list[float] = []
     return run(problem), run(problem, progress=seen.append), seen
 
@@ -300,5 +302,5 @@ def test_progress_reporting_gives_the_same_samples_bit_for_bit(demo_with_and_wit
 
 def test_progress_is_reported_while_the_run_goes_on(demo_with_and_without_progress) -> None:
     _, _, seen = demo_with_and_without_progress
-    # Reported at least every 0.5 % of the duration that a step crosses: many reports in 3 orbits.
+    # Reported at least every 0.5 % of the duration that a step crosses: many reports in an orbit.
     assert len([f for f in seen if f < 1.0]) >= 50

@@ -320,8 +320,8 @@ class _Driver:
         start_wall = time.perf_counter()
 
         grid_list: list[float] | None = None  # the grid in heyoka's time unit, converted once
-        # Progress is reported from heyoka's step callback (or at the end of each propagation):
-        # the propagations, and so the steps, are the same with and without it.
+        # Progress is reported from heyoka's step callback, or the scipy engine's right-hand
+        # side: the propagations, and so the steps, are the same with and without it.
         report = None if self.progress is None else _ProgressReport(self.progress, float(grid[-1]))
         resume = False
         while status is RunStatus.COMPLETED:
@@ -339,7 +339,7 @@ class _Driver:
             config = len(self.configurations) - 1
             if isinstance(engine, ScipyEngine):
                 result: SegmentResult = engine.propagate(system, pars, y, t, remaining, self.armed(system),
-                                                         resume=resume,
+                                                         resume=resume, step_callback=report,
                                                          tension_function=self.tension_function(system, phase, pars))
             else:  # heyoka arms every event of the compiled system: no list of armed events
                 if grid_list is None:
