@@ -55,6 +55,18 @@ class AttitudeControl:
     def parameter_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
 
+    @classmethod
+    def example(cls, *, omega: float, inertia: float) -> "AttitudeControl":
+        """A controller that holds the test system's spacecraft, for the test that covers every
+        registered controller (``tests/control/test_registry.py``); each controller defines its own.
+
+        ``omega`` [rad/s] is the orbital rate and ``inertia`` [kg m^2] the spacecraft's moment of
+        inertia ``Iz``; the controller must hold the body against the tension moment of a
+        tether of a few km.
+        """
+        raise NotImplementedError(f"{cls.__name__} has no example: define the classmethod example(cls, *, omega, "
+                                  "inertia) in its class (see AttitudeControl.example)")
+
 
 @dataclass(frozen=True)
 class PDAttitudeControl(AttitudeControl):
@@ -93,6 +105,13 @@ class PDAttitudeControl(AttitudeControl):
         """Unlimited torque command [N m]."""
         kp, kd, _, beta_ref = values[:4]
         return -kp * (beta - beta_ref) - kd * beta_dot
+
+    @classmethod
+    def example(cls, *, omega: float, inertia: float) -> "PDAttitudeControl":
+        """Critically damped at 10 times the orbital rate, saturated beyond 0.05 rad of error."""
+        natural = 10 * omega  # rad/s
+        return cls(proportional_gain=inertia * natural**2, derivative_gain=2 * inertia * natural,
+                   maximum_torque=inertia * natural**2 * 0.05, reference_angle=0.0)  # rad, rad
 
 
 @dataclass(frozen=True)
@@ -137,6 +156,14 @@ class ThrusterAttitudeControl(AttitudeControl):
         """Switching function ``s = beta - beta_ref + rate_gain beta_dot`` [rad]."""
         _, _, _, rate_gain, beta_ref = values[:5]
         return beta - beta_ref + rate_gain * beta_dot
+
+    @classmethod
+    def example(cls, *, omega: float, inertia: float) -> "ThrusterAttitudeControl":
+        """The torque that turns the body by 0.1 rad at 10 times the orbital rate, a dead band of
+        1 deg with 0.5 deg of hysteresis, the rate weighted over twice the turn's time scale."""
+        natural = 10 * omega  # rad/s
+        return cls(torque=inertia * natural**2 * 0.1, on_angle=math.radians(1.0), off_angle=math.radians(0.5),  # rad
+                   rate_gain=2 / natural, reference_angle=0.0)  # rad
 
 
 #: Controllers by scenario name.

@@ -306,6 +306,16 @@ class TimePolynomialTension(TensionLaw):
         start, duration, *coefficients = values
         return _horner((ctx.phase_time - start) / duration, coefficients)
 
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """A piece rising from half the gravity-gradient tension at 2 km and falling back, over
+        0.3 orbit, while the tether pays out from 2 km."""
+        duration, p0 = 0.3 * 2 * math.pi / omega, 1.5 * m_star * omega**2 * 2e3  # s, N
+        return dict(law=cls(start=0.0, duration=duration, c0=p0, c1=0.5 * p0, c2=-0.25 * p0, c3=0.0),
+                    l=2e3, l_dot=1.0,  # m, m/s
+                    phi=0.05, phi_dot=0.0,  # rad, rad/s
+                    duration=duration)
+
 
 @dataclass(frozen=True)
 class TimePolynomialLength(TensionLaw):
@@ -358,6 +368,15 @@ class TimePolynomialLength(TensionLaw):
             raise LawError(f"initial length = {l0!r} m: the tabulated length programme starts at {self.c0!r} m")
         return self.c1 / self.duration
 
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """A deployment from 1 km at 1.5 m/s, speeding up to 2 m/s over 0.3 orbit."""
+        duration = 0.3 * 2 * math.pi / omega  # s
+        law = cls(start=0.0, duration=duration, c0=1e3, c1=1.5 * duration, c2=0.25 * duration, c3=0.0)  # m
+        return dict(law=law, l=1e3, l_dot=law.initial_rate(1e3, omega),  # m
+                    phi=0.0, phi_dot=0.0,  # rad, rad/s
+                    duration=duration)
+
 
 @dataclass(frozen=True)
 class TimePolynomialTracking(TensionLaw):
@@ -409,6 +428,18 @@ class TimePolynomialTracking(TensionLaw):
         w = ctx.omega
         return _horner(s, (p0, p1, p2, p3)) + ctx.m_star * w**2 * (k_l * (ctx.l - l_ref)
                                                                    + k_v * (ctx.l_dot - l_dot_ref) / w)
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """Tracking of a deployment from 1 km at 1.5 m/s under the gravity-gradient tension,
+        over 0.3 orbit, started 50 m short of the reference."""
+        duration = 0.3 * 2 * math.pi / omega  # s
+        gradient = 3 * m_star * omega**2  # N/m
+        law = cls(start=0.0, duration=duration, a0=1e3, a1=1.5 * duration, a2=0.0, a3=0.0,  # m
+                  p0=gradient * 1e3, p1=gradient * 1.5 * duration, p2=0.0, p3=0.0, k_l=4.0, k_v=2.0)  # N, N, [1]
+        return dict(law=law, l=950.0, l_dot=1.5,  # m, m/s
+                    phi=0.0, phi_dot=0.0,  # rad, rad/s
+                    duration=duration)
 
 
 def _minimum_on_unit_interval(coefficients: Sequence[float]) -> float:
@@ -524,6 +555,16 @@ class TabulatedTension(PiecewiseLaw):
             interpolant = PchipInterpolator(x, y, extrapolate=False)
         self._set_pieces(TimePolynomialTension, {"interpolant": interpolant})
 
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """Five tensions about half the gravity-gradient tension at 2 km, PCHIP, over 0.3 orbit,
+        while the tether pays out from 2 km."""
+        duration, p0 = 0.3 * 2 * math.pi / omega, 1.5 * m_star * omega**2 * 2e3  # s, N
+        history = History("tension", np.linspace(0.0, duration, 5), p0 * np.array([1.0, 1.2, 0.9, 1.1, 1.0]))
+        return dict(law=cls(history, "pchip"), l=2e3, l_dot=1.0,  # m, m/s
+                    phi=0.05, phi_dot=0.0,  # rad, rad/s
+                    duration=duration)
+
 
 @dataclass(frozen=True, eq=False)
 class TabulatedLength(PiecewiseLaw):
@@ -570,6 +611,16 @@ class TabulatedLength(PiecewiseLaw):
     def initial_rate(self, l0: float, omega: float) -> float:
         """The rate [m/s] the programme requires at its start (``l0`` [m] must be the first length)."""
         return self.pieces()[0].initial_rate(l0, omega)  # type: ignore[attr-defined]
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """Four lengths of a deployment from 1 km speeding up from 1.5 to 2 m/s over 0.3 orbit."""
+        duration = 0.3 * 2 * math.pi / omega  # s
+        time = np.linspace(0.0, duration, 4)  # s
+        law = cls(History("length", time, 1e3 + 1.5 * time + 0.25 * time**2 / duration), start_rate=1.5)  # m, m/s
+        return dict(law=law, l=1e3, l_dot=1.5,  # m, m/s
+                    phi=0.0, phi_dot=0.0,  # rad, rad/s
+                    duration=duration)
 
 
 @dataclass(frozen=True, eq=False)
@@ -662,6 +713,17 @@ class NominalProgramme(PiecewiseLaw):
         state = np.asarray(trajectory.state, dtype=float)
         return cls(time[keep], state[keep, 4], state[keep, 5], np.asarray(trajectory.tension, dtype=float)[keep],
                    k_l, k_v)
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """Tracking of seven samples of a deployment from 1 km at 1.5 m/s under the
+        gravity-gradient tension, over 0.3 orbit, started 50 m short of the reference."""
+        time = np.linspace(0.0, 0.3 * 2 * math.pi / omega, 7)  # s
+        length = 1e3 + 1.5 * time  # m
+        law = cls(time, length, np.full(time.size, 1.5), 3 * m_star * omega**2 * length, k_l=4.0, k_v=2.0)  # m/s, N
+        return dict(law=law, l=950.0, l_dot=1.5,  # m, m/s
+                    phi=0.0, phi_dot=0.0,  # rad, rad/s
+                    duration=float(time[-1]))
 
 
 def tabulated_law(history: History, interpolation: str, initial_rate: float | None = None) -> PiecewiseLaw:

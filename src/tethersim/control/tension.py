@@ -109,6 +109,29 @@ class TensionLaw:
         """Tension [N] (``kind == "tension"``) or ``l_ddot`` [m/s^2] (``kind == "length"``)."""
         raise NotImplementedError
 
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """A short, physically sensible run of the law, for the test that covers every registered
+        law (``tests/control/test_registry.py``); each law defines its own.
+
+        Parameters
+        ----------
+        omega : float
+            Orbital rate of the test system [rad/s].
+        m_star : float
+            Reduced mass of the test system with a short tether [kg]: the scale of a tension
+            ``m_star omega^2 l``.
+
+        Returns
+        -------
+        dict
+            ``law`` (an instance of exactly this class), the initial ``l`` [m], ``l_dot`` [m/s]
+            (the rate a length programme requires), ``phi`` [rad] and ``phi_dot`` [rad/s], and
+            the ``duration`` [s] of a run in which the law never asks for a negative tension.
+        """
+        raise NotImplementedError(f"{cls.__name__} has no example: define the classmethod example(cls, *, omega, "
+                                  "m_star) in its class (see TensionLaw.example)")
+
 
 @dataclass(frozen=True)
 class ConstantTension(TensionLaw):
@@ -123,6 +146,15 @@ class ConstantTension(TensionLaw):
     def expression(ns: Any, ctx: LawContext, values: Sequence[Any]) -> Any:
         (tension,) = values
         return tension + 0.0 * ctx.l
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """Half the gravity-gradient tension at 2 km: the tether pays out from 2 km."""
+        l0 = 2e3  # m
+        return dict(law=cls(tension=1.5 * m_star * omega**2 * l0), l=l0,
+                    l_dot=1.0,  # m/s
+                    phi=0.05, phi_dot=0.0,  # rad, rad/s
+                    duration=0.3 * 2 * math.pi / omega)  # 0.3 orbit [s]
 
 
 @dataclass(frozen=True)
@@ -156,6 +188,14 @@ class LinearFeedback(TensionLaw):
         w = ctx.omega
         return ctx.m_star * w**2 * (a * (ctx.l - l_c) + b * ctx.l_dot / w + c * l_c)
 
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """A stable station gain (``a > 3, b > 0``) pulling a tether from 2 km towards 3 km."""
+        return dict(law=cls(a=4.0, b=3.0, c=3.0, l_c=3e3),  # l_c [m]
+                    l=2e3, l_dot=1.0,  # m, m/s
+                    phi=0.05, phi_dot=0.0,  # rad, rad/s
+                    duration=0.5 * 2 * math.pi / omega)  # half an orbit [s]
+
 
 @dataclass(frozen=True)
 class UniformDeployment(TensionLaw):
@@ -176,6 +216,14 @@ class UniformDeployment(TensionLaw):
     def initial_rate(self, l0: float, omega: float) -> float:
         """The length rate [m/s] that the programme requires at the start."""
         return self.rate
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """A deployment at 2 m/s from 1 km."""
+        return dict(law=cls(rate=2.0),  # m/s
+                    l=1e3, l_dot=2.0,  # m, m/s
+                    phi=0.0, phi_dot=0.0,  # rad, rad/s
+                    duration=0.5 * 2 * math.pi / omega)  # half an orbit [s]
 
 
 @dataclass(frozen=True)
@@ -202,6 +250,14 @@ class ExponentialDeployment(TensionLaw):
     def initial_rate(self, l0: float, omega: float) -> float:
         """The length rate [m/s] that the programme requires at the start: ``c omega l0``."""
         return self.c * omega * l0
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """The slow static deployment (``c = 0.15``, 5.8 deg behind the vertical) from 1 km."""
+        law, l0 = cls(c=0.15), 1e3  # m
+        return dict(law=law, l=l0, l_dot=law.initial_rate(l0, omega),
+                    phi=0.0, phi_dot=0.0,  # rad, rad/s
+                    duration=0.5 * 2 * math.pi / omega)  # half an orbit [s]
 
 
 @dataclass(frozen=True, eq=False)
@@ -315,6 +371,14 @@ class BoundedRetrieval(TensionLaw):
         """The commanded length rate [m/s] at length ``l0`` [m], rate ``omega`` [rad/s] and
         angle rate ``phi_dot`` [rad/s]: ``l0 (-c omega + k phi_dot)``."""
         return l0 * (-self.c * omega + self.k * phi_dot)
+
+    @classmethod
+    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
+        """A retrieval from 5 km at ``c = 0.1``, ``k = 0.5``, started on the command."""
+        law, l0 = cls(c=0.1, k=0.5, g=1.0), 5e3  # m
+        return dict(law=law, l=l0, l_dot=law.initial_rate(l0, omega),
+                    phi=0.05, phi_dot=0.0,  # rad, rad/s
+                    duration=0.5 * 2 * math.pi / omega)  # half an orbit [s]
 
     def equilibrium_angle(self) -> float:
         """Quasi-steady retrieval angle ``asin(4 c / 3) / 2``, the minimum of ``U`` [rad]."""
