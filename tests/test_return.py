@@ -90,7 +90,29 @@ def test_capsule_lands_on_its_first_revolution(mission) -> None:
 
 
 def test_capsule_orbit_dips_below_the_entry_interface(mission) -> None:
-    assert mission.attrs["capsule_perigee_altitude_m"] < mission.attrs["entry_interface_altitude_m"]
+    assert mission.attrs["capsule_perigee_geodetic_altitude_m"] < mission.attrs["entry_geodetic_altitude_m"]
+
+
+def test_release_on_the_vertical_is_at_the_capsule_apogee(mission) -> None:
+    """On the circular orbit with the tether stopped the end body moves horizontally at the
+    vertical: the release point is the apogee. The elements' round trip leaves ~1e-9 m."""
+    assert mission.attrs["release_geodetic_altitude_m"] == pytest.approx(
+        mission.attrs["capsule_apogee_geodetic_altitude_m"], abs=1e-6)
+
+
+def test_the_altitudes_of_the_mission_outputs_are_all_geodetic(mission) -> None:
+    altitudes = sorted(name for name in json.loads(mission.attrs["mission_outputs"]) if "altitude" in name)
+    assert altitudes == sorted(["release_geodetic_altitude_m", "capsule_perigee_geodetic_altitude_m",
+                                "capsule_apogee_geodetic_altitude_m", "entry_geodetic_altitude_m",
+                                "peak_deceleration_geodetic_altitude_m", "peak_heat_flux_geodetic_altitude_m",
+                                "spacecraft_perigee_geodetic_altitude_after_release_m",
+                                "spacecraft_apogee_geodetic_altitude_after_release_m"])
+
+
+def test_the_entry_geodetic_altitude_is_within_a_metre_of_the_interface(mission) -> None:
+    """The interface is a crossing of the flight's altitude along the radius, at most 0.7 m
+    above the geodetic height at 120 km (docs/return.md)."""
+    assert abs(mission.attrs["entry_geodetic_altitude_m"] - 120e3) < 0.7
 
 
 @pytest.mark.parametrize("name", ["release_velocity_deficit_m_per_s", "entry_speed_m_per_s",

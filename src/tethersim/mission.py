@@ -322,7 +322,14 @@ def _capsule_variables(flight: Flight, outputs: MissionOutputs, settings: Return
 def _mission_quantities(ds: xr.Dataset, problem: Problem, released: ReleaseState, outputs: MissionOutputs,
                         sensitivity: LandingSensitivity | None, settings: ReturnSettings
                         ) -> dict[str, tuple[float, str]]:
-    """``{attribute name (ending in its unit): (value, UDUNITS units)}`` of the mission."""
+    """``{attribute name (ending in its unit): (value, UDUNITS units)}`` of the mission.
+
+    Every altitude is geodetic (above the reference ellipsoid along its normal; see
+    :mod:`tethersim.capsule.entry`); the orbits' perigee and apogee radii are given beside
+    their geodetic altitudes.
+    """
+    from tethersim.capsule.entry import geodetic_altitude
+
     body = settings.flight.body
     nan = math.nan
     landing = outputs.landing
@@ -332,19 +339,25 @@ def _mission_quantities(ds: xr.Dataset, problem: Problem, released: ReleaseState
         "release_length_m": (float(ds["l"].values[-1]), "m"),
         "release_angle_rad": (float(ds["phi"].values[-1]), "rad"),
         "release_angle_rate_rad_per_s": (float(ds["phi_dot"].values[-1]), "rad s-1"),
-        "release_altitude_m": (float(altitude(released.end_position, body)), "m"),
+        "release_geodetic_altitude_m": (outputs.release_geodetic_altitude, "m"),
         "release_speed_m_per_s": (released.end_speed, "m s-1"),
         "release_local_circular_speed_m_per_s": (released.local_circular_speed, "m s-1"),
         "release_velocity_deficit_m_per_s": (outputs.velocity_deficit, "m s-1"),
         "release_flight_path_angle_rad": (released.end_flight_path_angle, "rad"),
         "release_latitude_rad": (outputs.release_point.geodetic_latitude, "rad"),
         "release_longitude_rad": (outputs.release_point.longitude, "rad"),
-        "capsule_perigee_altitude_m": (outputs.perigee_altitude, "m"),
-        "capsule_apogee_altitude_m": (outputs.apogee_altitude, "m"),
+        "capsule_perigee_geodetic_altitude_m": (outputs.perigee_geodetic_altitude, "m"),
+        "capsule_apogee_geodetic_altitude_m": (outputs.apogee_geodetic_altitude, "m"),
+        "capsule_perigee_radius_m": (outputs.perigee_radius, "m"),
+        "capsule_apogee_radius_m": (outputs.apogee_radius, "m"),
         "capsule_period_s": (outputs.period, "s"),
-        "spacecraft_perigee_altitude_after_release_m": (spacecraft.perigee_altitude(body.equatorial_radius), "m"),
-        "spacecraft_apogee_altitude_after_release_m": (spacecraft.apogee_altitude(body.equatorial_radius), "m"),
-        "entry_interface_altitude_m": (settings.flight.entry_interface_altitude, "m"),
+        "spacecraft_perigee_geodetic_altitude_after_release_m": (geodetic_altitude(spacecraft.perigee_position, body),
+                                                                 "m"),
+        "spacecraft_apogee_geodetic_altitude_after_release_m": (geodetic_altitude(spacecraft.apogee_position, body),
+                                                                "m"),
+        "spacecraft_perigee_radius_after_release_m": (spacecraft.perigee_radius, "m"),
+        "spacecraft_apogee_radius_after_release_m": (spacecraft.apogee_radius, "m"),
+        "entry_geodetic_altitude_m": (outputs.entry_geodetic_altitude, "m"),
         "entry_time_since_release_s": (outputs.entry_time, "s"),
         "entry_speed_m_per_s": (outputs.entry_speed, "m s-1"),
         "entry_flight_path_angle_rad": (outputs.entry_flight_path_angle, "rad"),
@@ -352,11 +365,11 @@ def _mission_quantities(ds: xr.Dataset, problem: Problem, released: ReleaseState
         "entry_relative_flight_path_angle_rad": (outputs.entry_relative_flight_path_angle, "rad"),
         "peak_deceleration_m_per_s2": (outputs.peak_deceleration, "m s-2"),
         "peak_deceleration_g0": (outputs.peak_deceleration_g, "1"),
-        "peak_deceleration_altitude_m": (outputs.peak_deceleration_altitude, "m"),
+        "peak_deceleration_geodetic_altitude_m": (outputs.peak_deceleration_geodetic_altitude, "m"),
         "peak_deceleration_time_since_release_s": (outputs.peak_deceleration_time, "s"),
         "parachute_opening_deceleration_m_per_s2": (outputs.parachute_opening_deceleration, "m s-2"),
         "peak_heat_flux_w_per_m2": (outputs.peak_heat_flux, "W m-2"),
-        "peak_heat_flux_altitude_m": (outputs.peak_heat_flux_altitude, "m"),
+        "peak_heat_flux_geodetic_altitude_m": (outputs.peak_heat_flux_geodetic_altitude, "m"),
         "peak_heat_flux_time_since_release_s": (outputs.peak_heat_flux_time, "s"),
         "flight_time_s": (outputs.flight_time, "s"),
         "downrange_m": (outputs.downrange, "m"),
@@ -447,14 +460,16 @@ def mission_summary(ds: xr.Dataset) -> dict[str, Any]:
     dict
         ``mission_status`` and ``mission_status_message``; ``landed`` (bool); and, when the
         end body was released, ``release_time_s``, ``release_length_m``, ``release_angle_deg``,
-        ``release_velocity_deficit_m_per_s``, ``capsule_perigee_altitude_m``,
+        ``release_geodetic_altitude_m``, ``release_velocity_deficit_m_per_s``, the capsule's
+        perigee and apogee (``capsule_perigee_geodetic_altitude_m``, ``..._radius_m``),
         ``entry_speed_m_per_s``, ``entry_flight_path_angle_deg``, ``peak_deceleration_g0``,
-        ``peak_deceleration_altitude_m``, ``peak_heat_flux_w_per_m2``,
-        ``peak_heat_flux_altitude_m``, ``flight_time_s``, ``downrange_m``,
+        ``peak_deceleration_geodetic_altitude_m``, ``peak_heat_flux_w_per_m2``,
+        ``peak_heat_flux_geodetic_altitude_m``, ``flight_time_s``, ``downrange_m``,
         ``landing_latitude_deg``, ``landing_longitude_deg``, ``landing_ground_rate_m_per_s``
         (the sensitivity of the landing point to the release time), ``landing_time_rate``,
-        ``sensitivity_time_step_s``, and the spacecraft's perigee and apogee altitudes after
-        the release.
+        ``sensitivity_time_step_s``, and the spacecraft's perigee and apogee after the
+        release (``spacecraft_perigee_geodetic_altitude_after_release_m``, ...). Every
+        altitude is geodetic.
     """
     a = ds.attrs
     status = str(a.get("mission_status", "unknown"))
@@ -463,12 +478,15 @@ def mission_summary(ds: xr.Dataset) -> dict[str, Any]:
                            "landed": status == "landed"}
     if "release_time_s" not in a:
         return out
-    for name in ("release_time_s", "release_length_m", "release_velocity_deficit_m_per_s", "release_altitude_m",
-                 "capsule_perigee_altitude_m", "capsule_apogee_altitude_m", "entry_speed_m_per_s",
-                 "peak_deceleration_g0", "peak_deceleration_altitude_m", "peak_heat_flux_w_per_m2",
-                 "peak_heat_flux_altitude_m", "flight_time_s", "downrange_m", "landing_ground_rate_m_per_s",
-                 "landing_time_rate", "sensitivity_time_step_s", "spacecraft_perigee_altitude_after_release_m",
-                 "spacecraft_apogee_altitude_after_release_m"):
+    for name in ("release_time_s", "release_length_m", "release_velocity_deficit_m_per_s",
+                 "release_geodetic_altitude_m", "capsule_perigee_geodetic_altitude_m",
+                 "capsule_apogee_geodetic_altitude_m", "capsule_perigee_radius_m", "capsule_apogee_radius_m",
+                 "entry_speed_m_per_s", "peak_deceleration_g0", "peak_deceleration_geodetic_altitude_m",
+                 "peak_heat_flux_w_per_m2", "peak_heat_flux_geodetic_altitude_m", "flight_time_s", "downrange_m",
+                 "landing_ground_rate_m_per_s", "landing_time_rate", "sensitivity_time_step_s",
+                 "spacecraft_perigee_geodetic_altitude_after_release_m",
+                 "spacecraft_apogee_geodetic_altitude_after_release_m", "spacecraft_perigee_radius_after_release_m",
+                 "spacecraft_apogee_radius_after_release_m"):
         out[name] = float(a[name])
     for name in ("release_angle", "entry_flight_path_angle", "landing_latitude", "landing_longitude"):
         out[f"{name}_deg"] = math.degrees(float(a[f"{name}_rad"]))
@@ -477,7 +495,7 @@ def mission_summary(ds: xr.Dataset) -> dict[str, Any]:
 
 
 def format_mission_summary(summary: Mapping[str, Any]) -> str:
-    """A short block of text for a person, from :func:`mission_summary`."""
+    """A short block of text for a person, from :func:`mission_summary` (altitudes geodetic)."""
     s = summary
     lines = [f"mission           {s['mission_status_message']}"]
     if "release_time_s" not in s:
@@ -485,16 +503,20 @@ def format_mission_summary(summary: Mapping[str, Any]) -> str:
     lines += [
         f"release           at {s['release_time_s'] / 60:.5g} min, length {s['release_length_m'] / 1e3:.5g} km, "
         f"phi {s['release_angle_deg']:.4g} deg, phi' {s['release_angle_rate_deg_per_s']:.4g} deg/s, "
-        f"altitude {s['release_altitude_m'] / 1e3:.5g} km",
+        f"geodetic altitude {s['release_geodetic_altitude_m'] / 1e3:.5g} km",
         f"velocity deficit  {s['release_velocity_deficit_m_per_s']:.4g} m/s below the local circular speed",
-        f"capsule orbit     perigee {s['capsule_perigee_altitude_m'] / 1e3:.4g} km, apogee "
-        f"{s['capsule_apogee_altitude_m'] / 1e3:.4g} km; spacecraft after release "
-        f"{s['spacecraft_perigee_altitude_after_release_m'] / 1e3:.5g} x "
-        f"{s['spacecraft_apogee_altitude_after_release_m'] / 1e3:.5g} km",
+        f"capsule orbit     perigee {s['capsule_perigee_geodetic_altitude_m'] / 1e3:.5g} km, apogee "
+        f"{s['capsule_apogee_geodetic_altitude_m'] / 1e3:.5g} km geodetic (radii "
+        f"{s['capsule_perigee_radius_m'] / 1e3:.6g} x {s['capsule_apogee_radius_m'] / 1e3:.6g} km)",
+        f"spacecraft orbit  after release: perigee "
+        f"{s['spacecraft_perigee_geodetic_altitude_after_release_m'] / 1e3:.5g} km, apogee "
+        f"{s['spacecraft_apogee_geodetic_altitude_after_release_m'] / 1e3:.5g} km geodetic (radii "
+        f"{s['spacecraft_perigee_radius_after_release_m'] / 1e3:.6g} x "
+        f"{s['spacecraft_apogee_radius_after_release_m'] / 1e3:.6g} km)",
         f"entry (interface) {s['entry_speed_m_per_s']:.5g} m/s, flight-path angle {s['entry_flight_path_angle_deg']:.4g} deg",
-        f"peak deceleration {s['peak_deceleration_g0']:.4g} g at {s['peak_deceleration_altitude_m'] / 1e3:.4g} km",
+        f"peak deceleration {s['peak_deceleration_g0']:.4g} g at {s['peak_deceleration_geodetic_altitude_m'] / 1e3:.4g} km",
         f"peak heat flux    {s['peak_heat_flux_w_per_m2'] / 1e6:.4g} MW/m^2 at "
-        f"{s['peak_heat_flux_altitude_m'] / 1e3:.4g} km (Sutton-Graves)",
+        f"{s['peak_heat_flux_geodetic_altitude_m'] / 1e3:.4g} km (Sutton-Graves)",
         f"flight            {s['flight_time_s'] / 60:.5g} min, downrange {s['downrange_m'] / 1e3:.6g} km",
         f"landing           {s['landing_latitude_deg']:.4f} deg N, {s['landing_longitude_deg']:.4f} deg E",
         f"sensitivity       {s['landing_ground_rate_m_per_s'] / 1e3:.4g} km of ground per s of release-time "

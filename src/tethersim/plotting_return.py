@@ -130,7 +130,7 @@ def capsule_flight_figure(ds: xr.Dataset) -> Figure:
     if math.isfinite(peak):
         axes[1].plot([peak], [float(ds.attrs["peak_deceleration_g0"])], "o", color="C3",
                      label=f"peak {float(ds.attrs['peak_deceleration_g0']):.3g} g at "
-                           f"{float(ds.attrs['peak_deceleration_altitude_m']) / 1e3:.3g} km")
+                           f"{float(ds.attrs['peak_deceleration_geodetic_altitude_m']) / 1e3:.3g} km")
         axes[1].legend(loc="upper left", fontsize="small")
     if marks:
         axes[0].legend(loc="upper right", fontsize="small")

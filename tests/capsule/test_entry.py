@@ -254,3 +254,65 @@ def test_sensitivity_refuses_a_flight_that_does_not_land() -> None:
 def test_sensitivity_step_must_be_positive() -> None:
     with pytest.raises(CapsuleError, match=r"time_step = 0.0 s: must be positive"):
         landing_sensitivity(SETTINGS, lambda t: ([7e6, 0, 0], [0, 7e3, 0]), 0.0, 0.0, 0.0)
+
+
+# --- the altitude reference of the outputs ------------------------------------------------------------
+
+#: Drag off, a minute of flight: the outputs of the release orbit without an entry.
+COAST = FlightSettings(EARTH, US76, Capsule(math.inf, 0.2, None), 120e3, 60.0, 10.0)
+
+
+def release_at_apogee(latitude: float, height: float):
+    """Mission outputs of a release at the geodetic point (``latitude`` [rad], longitude 0,
+    ``height`` [m]) with a horizontal velocity 0.5 % below the circular speed: the release
+    point is the apogee of an elliptic orbit (about 250 x 120 km above the ellipsoid)."""
+    position = ellipsoid_point(latitude, 0.0, height)
+    horizontal = np.cross(position, [0.0, 1.0, 0.0])  # the point is in the x-z plane
+    speed = 0.995 * math.sqrt(EARTH.mu / np.linalg.norm(position))  # m/s
+    flight = propagate_flight(COAST, position, speed * horizontal / np.linalg.norm(horizontal))
+    return position, mission_outputs(flight, release_time=0.0, greenwich_angle_at_epoch=0.0)
+
+
+@pytest.mark.parametrize("latitude", [0.0, math.radians(45.0), math.radians(61.7), math.pi / 2])
+def test_a_release_at_apogee_reads_the_same_geodetic_altitude_as_the_apogee(latitude: float) -> None:
+    """The apogee comes from the elements of the release state: their round trip leaves ~1e-9 m
+    on 7e6 m, and along the track at the apogee the height changes only to second order."""
+    _, outputs = release_at_apogee(latitude, 250e3)
+    assert_allclose(outputs.release_geodetic_altitude, outputs.apogee_geodetic_altitude, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("latitude", [0.0, math.radians(45.0), math.radians(61.7), math.pi / 2])
+def test_the_release_geodetic_altitude_is_the_height_of_its_ellipsoid_point(latitude: float) -> None:
+    """geodetic_coordinates against the closed form: 1e-8 m (the round trip above)."""
+    _, outputs = release_at_apogee(latitude, 250e3)
+    assert_allclose(outputs.release_geodetic_altitude, 250e3, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("latitude", [0.0, math.radians(45.0), math.radians(61.7), math.pi / 2])
+def test_geodetic_and_equatorial_radius_altitudes_differ_by_the_ellipsoid_below_the_apogee(latitude: float) -> None:
+    """At geodetic latitude phi and height h the point is at |r| from the centre, the closed form
+    of the ellipsoid: the height above the equatorial radius, |r| - a, is below h by a + h - |r|
+    (0 at the equator, a - b = a f = 21384.686 m at the pole)."""
+    position, outputs = release_at_apogee(latitude, 250e3)
+    expected = EARTH.equatorial_radius + 250e3 - np.linalg.norm(position)  # m
+    difference = outputs.apogee_geodetic_altitude - (outputs.apogee_radius - EARTH.equatorial_radius)
+    assert_allclose(difference, expected, rtol=0, atol=1e-6)
+
+
+def test_over_the_pole_the_geodetic_apogee_is_higher_than_above_the_equatorial_radius_by_a_f() -> None:
+    """a - b = a f = 6378137 m / 298.257223563 = 21384.686 m: the difference at the pole."""
+    _, outputs = release_at_apogee(math.pi / 2, 250e3)
+    difference = outputs.apogee_geodetic_altitude - (outputs.apogee_radius - EARTH.equatorial_radius)
+    assert_allclose(difference, EARTH.equatorial_radius * EARTH.flattening, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("latitude, surface", [(0.0, "equatorial"), (-math.pi / 2, "polar")])
+def test_the_perigee_geodetic_altitude_is_the_perigee_radius_less_the_ellipsoid_radius_there(latitude: float,
+                                                                                             surface: str) -> None:
+    """The perigee is opposite the apogee: over the equator for a release over the equator, over
+    the north pole for one over the south pole, where the ellipsoid's normal is the radius and
+    the geodetic altitude is |r_p| - a, or |r_p| - b with b = a (1 - f)."""
+    _, outputs = release_at_apogee(latitude, 250e3)
+    a = EARTH.equatorial_radius  # m
+    radius = a if surface == "equatorial" else a * (1 - EARTH.flattening)  # m
+    assert_allclose(outputs.perigee_geodetic_altitude, outputs.perigee_radius - radius, rtol=0, atol=1e-6)

@@ -130,3 +130,37 @@ def test_non_finite_position_is_refused_by_name() -> None:
 def test_negative_mu_is_refused_with_its_unit() -> None:
     with pytest.raises(CapsuleError, match=r"mu = -1.0 m\^3/s\^2: must be positive"):
         orbital_elements([7e6, 0.0, 0.0], [0.0, 7.5e3, 0.0], -1.0)
+
+
+# --- the apsides -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", ELEMENTS)
+def test_perigee_position_is_at_the_perigee_radius(case: str) -> None:
+    """Round-off on 7e6 m: 1e-15 relative."""
+    elements = ELEMENTS[case]
+    assert_allclose(np.linalg.norm(elements.perigee_position), elements.perigee_radius, rtol=1e-15)
+
+
+@pytest.mark.parametrize("case", ELEMENTS)
+def test_apogee_position_is_at_the_apogee_radius(case: str) -> None:
+    elements = ELEMENTS[case]
+    assert_allclose(np.linalg.norm(elements.apogee_position), elements.apogee_radius, rtol=1e-15)
+
+
+@pytest.mark.parametrize("case", ELEMENTS)
+def test_perigee_lies_along_the_eccentricity_vector(case: str) -> None:
+    """e = ((v^2 - mu/r) r - (r . v) v) / mu of the state at the elements' true anomaly; its
+    direction is conditioned by 1/e: 1e-14 / e."""
+    elements = ELEMENTS[case]
+    r, v = cartesian_state(elements)
+    e_vec = ((v @ v - MU / np.linalg.norm(r)) * r - (r @ v) * v) / MU
+    direction = elements.perigee_position / elements.perigee_radius
+    assert_allclose(direction, e_vec / np.linalg.norm(e_vec), rtol=0, atol=1e-14 / elements.eccentricity)
+
+
+@pytest.mark.parametrize("case", ELEMENTS)
+def test_apogee_is_opposite_the_perigee(case: str) -> None:
+    elements = ELEMENTS[case]
+    opposite = -elements.perigee_position * elements.apogee_radius / elements.perigee_radius
+    assert_allclose(elements.apogee_position, opposite, rtol=0, atol=1e-15 * elements.apogee_radius)

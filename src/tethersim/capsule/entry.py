@@ -9,6 +9,19 @@ The Earth-fixed frame is ``R3(theta_G) r_eci`` with the Greenwich sidereal angle
 Greenwich, in ``(-pi, pi]``. Latitudes are given both *geodetic* (normal to the reference
 ellipsoid; what a map shows) and *geocentric* (angle of the radius from the equator).
 
+Altitudes
+---------
+Every altitude of the mission outputs is *geodetic*: the height above the reference ellipsoid
+along its normal (:func:`geodetic_altitude`), what a map, a GNSS receiver or a tracking
+station's report gives. The perigee and apogee altitudes are those of the perigee and apogee
+*points* of the osculating orbit; their radii are given as well. Two other altitudes exist
+elsewhere: the flight itself (its atmosphere, its entry interface, parachute and ground
+events, the ``capsule_altitude`` series) uses the height above the ellipsoid along the
+radius (:func:`tethersim.capsule.flight.altitude`), above the geodetic height by at most
+0.7 m at 120 km and 1.9 m at 350 km; and ``radius - equatorial radius``, the height above the equatorial
+radius that orbit catalogues quote, is larger or smaller than the geodetic altitude by up to
+the ellipsoid's 21 km from equator to pole.
+
 Heating indicator: Sutton-Graves stagnation-point convective heat flux
 ``q = k sqrt(rho / R_n) v^3`` with ``k = 1.7415e-4 kg^0.5 m^-1`` for Earth air
 (Sutton, K. and Graves, R. A., "A general stagnation-point convective heating equation
@@ -44,6 +57,7 @@ __all__ = [
     "LandingSensitivity",
     "MissionOutputs",
     "earth_fixed",
+    "geodetic_altitude",
     "geodetic_coordinates",
     "great_circle_distance",
     "greenwich_angle",
@@ -94,6 +108,15 @@ def geodetic_coordinates(position_fixed: Sequence[float], body: FlightBody) -> t
     n = a / math.sqrt(1.0 - e2 * sin_lat * sin_lat)
     height = p * cos_lat + z * sin_lat - a * a / n
     return latitude, longitude, height
+
+
+def geodetic_altitude(position: Sequence[float], body: FlightBody) -> float:
+    """Geodetic altitude [m]: the height above the reference ellipsoid, along its normal, of a
+    position [m] from the body's centre.
+
+    Inertial or Earth-fixed alike: a rotation about the polar axis does not change it.
+    """
+    return geodetic_coordinates(position, body)[2]
 
 
 def great_circle_distance(a: Sequence[float], b: Sequence[float], radius: float) -> float:
@@ -163,12 +186,23 @@ class MissionOutputs:
     status : FlightStatus
     velocity_deficit : float
         Local circular speed minus the capsule's speed at release [m/s].
-    perigee_altitude, apogee_altitude : float
-        Of the osculating release orbit, above the equatorial radius [m].
+    release_geodetic_altitude : float
+        Geodetic altitude of the release point [m].
+    perigee_geodetic_altitude, apogee_geodetic_altitude : float
+        Geodetic altitudes of the perigee and apogee points of the osculating release orbit
+        [m] (a release with a horizontal velocity is at one of them). Not the lowest and
+        highest geodetic altitudes along the orbit when the orbit's radius spread ``2 a e`` is
+        not large beside the ellipsoid's 21 km from equator to pole.
+    perigee_radius, apogee_radius : float
+        Their distances from the body's centre [m] (minus the equatorial radius: the
+        heights orbit catalogues quote).
     period : float
         Of the osculating release orbit [s].
     entry_time : float
         Time since release of the first downward crossing of the entry interface [s].
+    entry_geodetic_altitude : float
+        Geodetic altitude there [m] (the interface is a crossing of the flight's altitude
+        along the radius, at most 0.7 m above the geodetic one at 120 km).
     entry_speed, entry_flight_path_angle : float
         Inertial speed [m/s] and flight-path angle (negative descending) [rad] there.
     entry_relative_speed, entry_relative_flight_path_angle : float
@@ -178,14 +212,14 @@ class MissionOutputs:
         [m/s^2]; exact: the located local maxima and the layer boundaries are samples.
     peak_deceleration_g : float
         The same in units of ``g0`` [1].
-    peak_deceleration_altitude, peak_deceleration_time : float
+    peak_deceleration_geodetic_altitude, peak_deceleration_time : float
         [m], [s since release].
     parachute_opening_deceleration : float
         Drag deceleration just after the parachute opens (an instantaneous switch of the
         ballistic coefficient, so an upper bound of the opening load) [m/s^2].
     peak_heat_flux : float
         Largest Sutton-Graves heat flux [W/m^2].
-    peak_heat_flux_altitude, peak_heat_flux_time : float
+    peak_heat_flux_geodetic_altitude, peak_heat_flux_time : float
         [m], [s since release].
     flight_time : float
         Release to landing (or to the end of the flight) [s].
@@ -198,21 +232,25 @@ class MissionOutputs:
 
     status: FlightStatus
     velocity_deficit: float
-    perigee_altitude: float
-    apogee_altitude: float
+    release_geodetic_altitude: float
+    perigee_geodetic_altitude: float
+    apogee_geodetic_altitude: float
+    perigee_radius: float
+    apogee_radius: float
     period: float
     entry_time: float
+    entry_geodetic_altitude: float
     entry_speed: float
     entry_flight_path_angle: float
     entry_relative_speed: float
     entry_relative_flight_path_angle: float
     peak_deceleration: float
     peak_deceleration_g: float
-    peak_deceleration_altitude: float
+    peak_deceleration_geodetic_altitude: float
     peak_deceleration_time: float
     parachute_opening_deceleration: float
     peak_heat_flux: float
-    peak_heat_flux_altitude: float
+    peak_heat_flux_geodetic_altitude: float
     peak_heat_flux_time: float
     flight_time: float
     downrange: float
@@ -248,20 +286,20 @@ def mission_outputs(flight: Flight, release_time: float, greenwich_angle_at_epoc
     deficit = circular_speed(body.mu, float(np.linalg.norm(r0))) - float(np.linalg.norm(v0)) if body.mu > 0 else math.nan
     try:
         elements = orbital_elements(r0, v0, body.mu)
-        perigee = elements.perigee_altitude(body.equatorial_radius)
-        apogee = elements.apogee_altitude(body.equatorial_radius)
-        period = elements.period
+        apsides = (geodetic_altitude(elements.perigee_position, body), geodetic_altitude(elements.apogee_position, body),
+                   elements.perigee_radius, elements.apogee_radius, elements.period)
     except CapsuleError:
-        perigee = apogee = period = math.nan
+        apsides = (math.nan,) * 5
     nan = math.nan
     entry = flight.events_of("entry_interface")
     if entry:
         e = entry[0]
         v_rel = relative_velocity(e.position, e.velocity, body)
         entry_values = (e.time, float(np.linalg.norm(e.velocity)), _flight_path_angle(e.position, e.velocity),
-                        float(np.linalg.norm(v_rel)), _flight_path_angle(e.position, v_rel))
+                        float(np.linalg.norm(v_rel)), _flight_path_angle(e.position, v_rel),
+                        geodetic_altitude(e.position, body))
     else:
-        entry_values = (nan, nan, nan, nan, nan)
+        entry_values = (nan,) * 6
     h = flight.altitude
     deceleration = flight.drag_acceleration
     speed = np.linalg.norm(relative_velocity(flight.position, flight.velocity, body), axis=-1)
@@ -282,21 +320,25 @@ def mission_outputs(flight: Flight, release_time: float, greenwich_angle_at_epoc
     return MissionOutputs(
         status=flight.status,
         velocity_deficit=deficit,
-        perigee_altitude=perigee,
-        apogee_altitude=apogee,
-        period=period,
+        release_geodetic_altitude=geodetic_altitude(r0, body),
+        perigee_geodetic_altitude=apsides[0],
+        apogee_geodetic_altitude=apsides[1],
+        perigee_radius=apsides[2],
+        apogee_radius=apsides[3],
+        period=apsides[4],
         entry_time=entry_values[0],
         entry_speed=entry_values[1],
         entry_flight_path_angle=entry_values[2],
         entry_relative_speed=entry_values[3],
         entry_relative_flight_path_angle=entry_values[4],
+        entry_geodetic_altitude=entry_values[5],
         peak_deceleration=float(deceleration[i_dec]),
         peak_deceleration_g=float(deceleration[i_dec]) / STANDARD_GRAVITY,
-        peak_deceleration_altitude=float(h[i_dec]),
+        peak_deceleration_geodetic_altitude=geodetic_altitude(flight.position[i_dec], body),
         peak_deceleration_time=float(flight.time[i_dec]),
         parachute_opening_deceleration=opening_deceleration,
         peak_heat_flux=float(heat[i_heat]),
-        peak_heat_flux_altitude=float(h[i_heat]),
+        peak_heat_flux_geodetic_altitude=geodetic_altitude(flight.position[i_heat], body),
         peak_heat_flux_time=float(flight.time[i_heat]),
         flight_time=flight.final_time,
         downrange=downrange,

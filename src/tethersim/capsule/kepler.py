@@ -21,7 +21,7 @@ these limits the split between the angles is ill-conditioned (their sum is not).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -126,13 +126,17 @@ class Elements:
         E = self.eccentric_anomaly
         return (E - self.eccentricity * math.sin(E)) % (2.0 * math.pi)
 
-    def perigee_altitude(self, radius: float) -> float:
-        """Perigee height [m] above a sphere of ``radius`` [m]."""
-        return self.perigee_radius - radius
+    @property
+    def perigee_position(self) -> np.ndarray:
+        """Position of the perigee [m], shape (3,), in the frame of the elements (at ``a (1 - e)``
+        along the eccentricity vector; for a circular orbit, where ``argument_of_perigee`` is 0,
+        at the ascending node)."""
+        return cartesian_state(replace(self, true_anomaly=0.0))[0]
 
-    def apogee_altitude(self, radius: float) -> float:
-        """Apogee height [m] above a sphere of ``radius`` [m]."""
-        return self.apogee_radius - radius
+    @property
+    def apogee_position(self) -> np.ndarray:
+        """Position of the apogee [m], shape (3,): at ``a (1 + e)``, opposite the perigee."""
+        return cartesian_state(replace(self, true_anomaly=math.pi))[0]
 
 
 def vis_viva_speed(mu: float, radius: float, semi_major_axis: float) -> float:
