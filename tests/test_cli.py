@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 import tethersim.simulation
 from fake_run import SMALL_SCENARIO, fake_dataset
-from tethersim import cli
+from tethersim import cli, scenario
 from tethersim.integrate.problem import RunStatus
 from tethersim.results import read_result
 
@@ -29,10 +29,6 @@ x = 1
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo.toml"
-
-
-def _scenario_module():
-    return pytest.importorskip("tethersim.scenario", reason="tethersim.scenario is not written yet")
 
 
 @pytest.fixture
@@ -70,7 +66,6 @@ def fake_engine(monkeypatch):
 # --- validate ---------------------------------------------------------------------------
 
 def test_validate_bad_scenario_prints_every_error_and_exits_2(tmp_path):
-    scenario = _scenario_module()
     path = tmp_path / "bad.toml"
     path.write_text(BAD_SCENARIO, encoding="utf-8")
     with pytest.raises(scenario.ScenarioError) as raised:
@@ -86,7 +81,6 @@ def test_validate_bad_scenario_prints_every_error_and_exits_2(tmp_path):
 
 
 def test_validate_unparsable_toml_exits_2_without_traceback(tmp_path):
-    _scenario_module()
     path = tmp_path / "syntax.toml"
     path.write_text('name = "unterminated\n[[[', encoding="utf-8")
     result = runner.invoke(cli.app, ["validate", str(path)])
@@ -95,9 +89,7 @@ def test_validate_unparsable_toml_exits_2_without_traceback(tmp_path):
     assert "error:" in result.stderr
 
 
-@pytest.mark.skipif(not DEMO.is_file(), reason="examples/demo.toml is not written yet")
 def test_validate_demo_is_ok():
-    scenario = _scenario_module()
     result = runner.invoke(cli.app, ["validate", str(DEMO)])
     assert result.exit_code == 0, result.output
     assert result.stdout.strip() == f"ok: {scenario.Scenario.from_toml(DEMO).name}"
@@ -277,9 +269,7 @@ def test_main_entry_point(monkeypatch, capsys):
     assert "formulations" in capsys.readouterr().out
 
 
-@pytest.mark.skipif(not DEMO.is_file(), reason="examples/demo.toml is not written yet")
 def test_run_demo_end_to_end(tmp_path):
-    _scenario_module()
     out = tmp_path / "demo.nc"
     result = runner.invoke(cli.app, ["run", str(DEMO), "-o", str(out)])
     assert result.exit_code in (0, 1), result.output
@@ -290,7 +280,6 @@ def test_run_demo_end_to_end(tmp_path):
 
 def test_run_small_scenario_end_to_end(tmp_path):
     """The real chain: scenario file, scipy engine, derived outputs, netCDF, CSV, figures."""
-    _scenario_module()
     path = tmp_path / "small.toml"
     path.write_text(SMALL_SCENARIO, encoding="utf-8")
     out = tmp_path / "small.nc"
