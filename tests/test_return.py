@@ -288,3 +288,61 @@ def test_cli_exit_code_of_a_capsule_left_in_orbit(tmp_path) -> None:
     path.write_text(Scenario.from_dict(document).text, encoding="utf-8")
     result = runner.invoke(cli.app, ["run", str(path), "-o", str(tmp_path / "short.nc")])
     assert result.exit_code == cli.EXIT_NOT_LANDED, result.output
+
+
+# ---- the numbers README.md quotes for the YES2 return, to the digits it quotes -----------------------
+
+
+def _stage2_largest_swing_deg(ds) -> float:
+    """Largest swing ahead of the vertical in stage 2 [deg], as test_release_follows_a_swing_of_40_to_45_deg_ahead."""
+    names = json.loads(ds.attrs["phase_names"])
+    stage2 = np.asarray(ds["segment"].values) >= names.index("stage 2")
+    return -math.degrees(float(np.min(ds["phi"].values[stage2])))
+
+
+def _above_the_equatorial_radius_km(ds, name: str) -> float:
+    from tethersim.capsule import EARTH
+
+    return (ds.attrs[name] - EARTH.equatorial_radius) / 1e3
+
+
+#: (the README's phrase, its number as written, the value of the run, decimals it is rounded to).
+README_NUMBERS = [
+    ("31.76 km long", 31.76, lambda ds: ds.attrs["release_length_m"] / 1e3, 2),
+    ("the 42.7 deg swing ahead of stage 2", 42.7, _stage2_largest_swing_deg, 1),
+    ("velocity deficit of 67 m/s", 67, lambda ds: ds.attrs["release_velocity_deficit_m_per_s"], 0),
+    ("rises to 299.6 x 300.1 km", 299.6,
+     lambda ds: ds.attrs["spacecraft_perigee_geodetic_altitude_after_release_m"] / 1e3, 1),
+    ("rises to 299.6 x 300.1 km", 300.1,
+     lambda ds: ds.attrs["spacecraft_apogee_geodetic_altitude_after_release_m"] / 1e3, 1),
+    ("283.1 x 283.6 km above the equatorial radius", 283.1,
+     lambda ds: _above_the_equatorial_radius_km(ds, "spacecraft_perigee_radius_after_release_m"), 1),
+    ("283.1 x 283.6 km above the equatorial radius", 283.6,
+     lambda ds: _above_the_equatorial_radius_km(ds, "spacecraft_apogee_radius_after_release_m"), 1),
+    ("dips to 42.2 km", 42.2, lambda ds: ds.attrs["capsule_perigee_geodetic_altitude_m"] / 1e3, 1),
+    ("25.7 km above the equatorial radius", 25.7,
+     lambda ds: _above_the_equatorial_radius_km(ds, "capsule_perigee_radius_m"), 1),
+    ("at 7.85 km/s and -0.9 deg", 7.85, lambda ds: ds.attrs["entry_speed_m_per_s"] / 1e3, 2),
+    ("at 7.85 km/s and -0.9 deg", -0.9, lambda ds: math.degrees(ds.attrs["entry_flight_path_angle_rad"]), 1),
+    ("peaks at 6.9 g and 0.84 MW/m^2", 6.9, lambda ds: ds.attrs["peak_deceleration_g0"], 1),
+    ("peaks at 6.9 g and 0.84 MW/m^2", 0.84, lambda ds: ds.attrs["peak_heat_flux_w_per_m2"] / 1e6, 2),
+    ("lands 50 min after release", 50, lambda ds: ds.attrs["flight_time_s"] / 60, 0),
+    ("15 180 km downrange", 15180, lambda ds: ds.attrs["downrange_m"] / 1e3, -1),
+    ("near 50.5 N, 67.3 E", 50.5, lambda ds: math.degrees(ds.attrs["landing_latitude_rad"]), 1),
+    ("near 50.5 N, 67.3 E", 67.3, lambda ds: math.degrees(ds.attrs["landing_longitude_rad"]), 1),
+    ("moves the landing by 7.7 km", 7.7, lambda ds: ds.attrs["landing_ground_rate_m_per_s"] / 1e3, 1),
+]
+
+
+@pytest.mark.parametrize(("quoted", "value", "decimals"), [case[1:] for case in README_NUMBERS],
+                         ids=[f"{case[0]} [{case[1]}]" for case in README_NUMBERS])
+def test_the_readme_quotes_the_return_to_its_digits(mission, quoted, value, decimals) -> None:
+    measured = value(mission)
+    assert round(measured, decimals) == quoted, f"the run gives {measured!r}"
+
+
+def test_the_readme_quotes_these_return_numbers() -> None:
+    # The table above is the README's: each phrase, as written, is in its Missions section.
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    text = " ".join(readme.split("## Missions", 1)[1].split("\n## ", 1)[0].split())
+    assert [phrase for phrase, *_ in README_NUMBERS if phrase not in text] == []

@@ -115,3 +115,32 @@ def test_libration_amplitude_of_known_swings(phi, phi_dot_over_omega, expected_d
     omega = 1.16e-3  # rad/s
     amplitude = yes2.libration_amplitude(phi, phi_dot_over_omega * omega, omega)
     np.testing.assert_allclose(np.degrees(amplitude), expected_deg, atol=1e-12)
+
+
+#: The numbers README.md quotes for YES2 ("Missions"), as written: (what, number, value of the
+#: measured profile, decimals it is rounded to). The flown bands above are the issue's; these
+#: pin the README's text to the run.
+README_NUMBERS = [
+    ("Stage 1 ends at 3.5006 km", 3.5006, lambda p: p.stage1_end_length / 1e3, 4),
+    ("after 89.2 min", 89.2, lambda p: p.stage1_end_time / 60, 1),
+    ("with a residual swing of 9.95 deg", 9.95, lambda p: math.degrees(p.residual_swing), 2),
+    ("after a 5 min hold", 5, lambda p: (p.stage2_start_time - p.stage1_end_time) / 60, 0),
+    ("stage 2 runs for 57.0 min", 57.0, lambda p: p.stage2_duration / 60, 1),
+    ("to 31.76 km", 31.76, lambda p: p.maximum_length / 1e3, 2),
+    ("swinging up to 42.7 deg ahead of the vertical", 42.7, lambda p: math.degrees(p.largest_swing), 1),
+    ("swung back through the vertical at 152.7 min", 152.7, lambda p: p.release_time / 60, 1),
+]
+
+
+@pytest.mark.parametrize(("quoted", "value", "decimals"), [case[1:] for case in README_NUMBERS],
+                         ids=[case[0] for case in README_NUMBERS])
+def test_the_readme_quotes_the_run_to_its_digits(profile, quoted, value, decimals) -> None:
+    measured = value(profile)
+    assert round(measured, decimals) == quoted, f"the run gives {measured!r}"
+
+
+def test_the_readme_quotes_these_numbers() -> None:
+    # The table above is the README's: each phrase, as written, is in its Missions section.
+    readme = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
+    text = " ".join(readme.split("## Missions", 1)[1].split("\n## ", 1)[0].split())
+    assert [what for what, *_ in README_NUMBERS if what not in text] == []
