@@ -1,4 +1,5 @@
-"""Every bundled scenario in examples/ validates and runs to the end it is designed for, and gives the numbers README.md quotes."""
+"""Every bundled scenario in examples/ validates and runs to the end it is designed for, and gives
+the numbers README.md quotes."""
 
 from __future__ import annotations
 
@@ -196,11 +197,11 @@ def test_the_dynamic_run_out_swings_the_end_body_ahead_of_the_vertical(results) 
     assert phi[np.argmax(np.abs(phi))] < 0.0
 
 
-def test_the_readme_quotes_these_numbers(results) -> None:
+def test_the_readme_quotes_these_numbers() -> None:
     # The table above is the README's: each number, as written, is in its Missions section.
-    section = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8").split("## Missions", 1)[1].split("\n## ", 1)[0]
-    text = " ".join(section.split())
-    written = {"5.8 deg` ahead", "about six hours", "below 0.1 deg", "5.9 deg", "60 deg ahead", "(55 minutes)", "26 km", "19.5 km",
-               "106 deg", "about 43 deg", "1.7 deg", "1564 N m s", "0.2 deg", "1968 N m s", "4.7e-4 m/s^2",
+    readme = (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
+    text = " ".join(readme.split("## Missions", 1)[1].split("\n## ", 1)[0].split())
+    written = {"5.8 deg` ahead", "about six hours", "below 0.1 deg", "5.9 deg", "60 deg ahead", "(55 minutes)",
+               "26 km", "19.5 km", "106 deg", "about 43 deg", "1.7 deg", "1564 N m s", "0.2 deg", "1968 N m s", "4.7e-4 m/s^2",
                "4.8e-5 g", "3.7 orbits", "21 deg", "(7.7 deg)", "5.7 deg"}
     assert sorted(w for w in written if w not in text) == []

@@ -514,7 +514,8 @@ def format_mission_summary(summary: Mapping[str, Any]) -> str:
         f"{s['spacecraft_perigee_radius_after_release_m'] / 1e3:.6g} x "
         f"{s['spacecraft_apogee_radius_after_release_m'] / 1e3:.6g} km)",
         f"entry (interface) {s['entry_speed_m_per_s']:.5g} m/s, flight-path angle {s['entry_flight_path_angle_deg']:.4g} deg",
-        f"peak deceleration {s['peak_deceleration_g0']:.4g} g at {s['peak_deceleration_geodetic_altitude_m'] / 1e3:.4g} km",
+        f"peak deceleration {s['peak_deceleration_g0']:.4g} g at "
+        f"{s['peak_deceleration_geodetic_altitude_m'] / 1e3:.4g} km",
         f"peak heat flux    {s['peak_heat_flux_w_per_m2'] / 1e6:.4g} MW/m^2 at "
         f"{s['peak_heat_flux_geodetic_altitude_m'] / 1e3:.4g} km (Sutton-Graves)",
         f"flight            {s['flight_time_s'] / 60:.5g} min, downrange {s['downrange_m'] / 1e3:.6g} km",

@@ -167,7 +167,8 @@ def state_scales(trajectory: Trajectory) -> np.ndarray:
     return np.array([length, rate, 1.0, OMEGA, 1.0, OMEGA])
 
 
-CASES = [pytest.param(law, controller, id=f"{law}-{controller}") for law in LAW_TYPES for controller in CONTROLLER_TYPES]
+CASES = [pytest.param(law, controller, id=f"{law}-{controller}")
+         for law in LAW_TYPES for controller in CONTROLLER_TYPES]
 
 
 def both(law: str, controller: str) -> tuple[tuple[Problem, Trajectory], tuple[Problem, Trajectory]]:

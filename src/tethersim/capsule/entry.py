@@ -286,7 +286,8 @@ def mission_outputs(flight: Flight, release_time: float, greenwich_angle_at_epoc
     deficit = circular_speed(body.mu, float(np.linalg.norm(r0))) - float(np.linalg.norm(v0)) if body.mu > 0 else math.nan
     try:
         elements = orbital_elements(r0, v0, body.mu)
-        apsides = (geodetic_altitude(elements.perigee_position, body), geodetic_altitude(elements.apogee_position, body),
+        apsides = (geodetic_altitude(elements.perigee_position, body),
+                   geodetic_altitude(elements.apogee_position, body),
                    elements.perigee_radius, elements.apogee_radius, elements.period)
     except CapsuleError:
         apsides = (math.nan,) * 5
