@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tethersim.integrate import HeyokaEngine, SolverSettings, cache_directory, run
-from tethersim.integrate.engines import _constants_function, _Constants
+from tethersim.integrate.recording import Constants as _Constants, constants_function as _constants_function
 from tethersim.integrate.problem import EllipticOrbit
 from tethersim.io.scenario import Scenario
 

@@ -20,7 +20,8 @@ from tethersim.control.tension import (
     UniformDeployment,
 )
 from tethersim.integrate import ScipyEngine
-from tethersim.integrate.engines import DEMAND_EVENTS, _callable_event
+from tethersim.integrate.engines import _callable_event
+from tethersim.integrate.system import DEMAND_EVENTS
 from tethersim.integrate.pysource import python_system
 from tethersim.integrate.system import Modes, PhaseSystem, Scaling
 from tethersim.model import FORMS, FORMULATIONS
@@ -80,7 +81,7 @@ def _state(system: PhaseSystem) -> np.ndarray:
 
 def _demand(system: PhaseSystem) -> Callable[[float, np.ndarray], float]:
     """A Python-callable law's demand: depends on time and the state (as the driver's does)."""
-    o = system.offset
+    o = system.variables.slice("tether").start  # the length, then its rate
     return lambda t, y: float(0.3 + 1e-4 * t + 2e-5 * y[o] - 0.05 * y[o + 1])
 
 

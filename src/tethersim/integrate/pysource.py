@@ -9,7 +9,7 @@ per system signature over recording values instead of floats, and writes what th
 as the source of one flat Python function:
 
 - values of the runtime parameters alone (``omega**2``, ``1 / (m1_0 + m2)``) are recorded by
-  the heyoka engine's machinery (:class:`tethersim.integrate.engines._Constants`) and
+  the heyoka engine's machinery (:class:`tethersim.integrate.engines.Constants`) and
   computed once per propagation, not at every call;
 - every other operation becomes one line ``vN = a op b`` of the function, in the order
   Python performed it, on the same operands: the result is the same floating-point number
@@ -32,8 +32,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from tethersim.integrate.engines import DEMAND_EVENTS, _Constants, _literal
-from tethersim.integrate.system import PhaseSystem
+from tethersim.integrate.recording import Constants, literal
+from tethersim.integrate.system import DEMAND_EVENTS, PhaseSystem
 
 __all__ = ["PythonSystem", "python_system"]
 
@@ -99,7 +99,7 @@ class _Par:
 
 
 class _Writer:
-    """Stands for ``heyoka`` in :class:`_Constants`: its expressions are lines of Python.
+    """Stands for ``heyoka`` in :class:`Constants`: its expressions are lines of Python.
 
     Parameters
     ----------
@@ -158,14 +158,14 @@ class _Writer:
         names = ", ".join(a.name for a in args)
         return self._emit((function, *(a.name for a in args)), f"{function}({names})", args)
 
-    # -- heyoka's interface, as _Constants uses it ----------------------------------------
+    # -- heyoka's interface, as Constants uses it ----------------------------------------
 
     def expression(self, value: float) -> _Value:
         """A number as a value (heyoka's ``expression(x)``)."""
         return self.number(value)
 
     def number(self, value: float) -> _Value:
-        text = _literal(value)
+        text = literal(value)
         if text.startswith("-"):
             text = f"({text})"
         return _Value(self, text, False)
@@ -232,7 +232,7 @@ def python_system(system: PhaseSystem, n_pars: int, callable_law: bool) -> Pytho
         of a state, a function ``math`` lacks): the caller evaluates them as they are.
     """
     writer = _Writer(n_pars)
-    constants = _Constants(writer, n_pars, keep_coefficients=False)
+    constants = Constants(writer, n_pars, keep_coefficients=False)
     pars = [constants.parameter(i) for i in range(n_pars)]
     state_names = [f"y{i}" for i in range(system.n_state)]
 
@@ -273,7 +273,7 @@ def python_system(system: PhaseSystem, n_pars: int, callable_law: bool) -> Pytho
     return PythonSystem(source, namespace["build"])
 
 
-def _build_source(writer: _Writer, constants: _Constants, functions: list[tuple[str, list[str], list[str], str]],
+def _build_source(writer: _Writer, constants: Constants, functions: list[tuple[str, list[str], list[str], str]],
                   event_names: list[str], state_names: list[str]) -> str:
     """The source of ``build(p, demand, slow_rhs, slow_events)`` (see :class:`PythonSystem`)."""
     lines = ["def build(p, demand, slow_rhs, slow_events):"]

@@ -254,7 +254,7 @@ class _Driver:
                 return True, None
             if m.tension == limit:
                 m.tension = "law"
-                self.events.append(Event(t_si, "deployer_release", f"the law's demand is back within the deployer's limits"))
+                self.events.append(Event(t_si, "deployer_release", "the law's demand is back within the deployer's limits"))
                 return True, None
             return False, None
         if name in ("torque_upper", "torque_lower"):

@@ -68,6 +68,8 @@ TENSION_WEIGHTS = {"law": (1.0, 0.0, 0.0), "floor": (0.0, 1.0, 0.0), "ceiling": 
                    "clipped": (0.0, 0.0, 0.0)}
 #: Events that end a run at the limits of its length (see PhaseSystem.domain_limits).
 DOMAIN_LIMITS = ("retracted", "mass_exhausted")
+#: Events of a law's demand (its sign and the deployer's limits), which a Python-callable law changes.
+DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
 #: The quadratures, by the quantity they stand for: the work of the tension's generalised
 #: forces ``W``, and with an attitude controller the angular impulse ``H``, the impulse used
 #: ``U`` and the work of the torque ``V`` (SI units; ``w, h, u, v`` in the dimensionless form).

@@ -29,7 +29,13 @@ import xarray as xr
 
 from tethersim.integrate.problem import Problem, Trajectory
 from tethersim.mission.chain import ReturnFlight
-from tethersim.mission.earth import earth_fixed, geodetic_coordinates, great_circle_distance, greenwich_angle
+from tethersim.mission.earth import (
+    earth_fixed,
+    geodetic_altitude,
+    geodetic_coordinates,
+    great_circle_distance,
+    greenwich_angle,
+)
 from tethersim.mission.entry import STANDARD_GRAVITY, LandingSensitivity, MissionOutputs, sutton_graves_heat_flux
 from tethersim.mission.flight import Flight, altitude, relative_velocity
 from tethersim.mission.release import ReleaseState, orbital_frame_states
@@ -179,7 +185,12 @@ def _capsule_variables(flight: Flight, outputs: MissionOutputs, settings: Return
 
 
 def _mission_quantities(flown: ReturnFlight, settings: ReturnSettings) -> dict[str, tuple[float, str]]:
-    """``{attribute name (ending in its unit): (value, UDUNITS units)}`` of the mission."""
+    """``{attribute name (ending in its unit): (value, UDUNITS units)}`` of the mission.
+
+    Every altitude is geodetic (above the reference ellipsoid along its normal; see
+    :mod:`tethersim.mission.earth`); the orbits' perigee and apogee radii are given beside
+    their geodetic altitudes.
+    """
     body = settings.flight.body
     released, outputs, sensitivity = flown.released, flown.outputs, flown.sensitivity
     state = dict(zip(Trajectory.STATE_NAMES, flown.model_state))
@@ -191,19 +202,25 @@ def _mission_quantities(flown: ReturnFlight, settings: ReturnSettings) -> dict[s
         "release_length_m": (state["l"], "m"),
         "release_angle_rad": (state["phi"], "rad"),
         "release_angle_rate_rad_per_s": (state["phi_dot"], "rad s-1"),
-        "release_altitude_m": (float(altitude(released.end_position, body)), "m"),
+        "release_geodetic_altitude_m": (outputs.release_geodetic_altitude, "m"),
         "release_speed_m_per_s": (released.end_speed, "m s-1"),
         "release_local_circular_speed_m_per_s": (released.local_circular_speed, "m s-1"),
         "release_velocity_deficit_m_per_s": (outputs.velocity_deficit, "m s-1"),
         "release_flight_path_angle_rad": (released.end_flight_path_angle, "rad"),
         "release_latitude_rad": (outputs.release_point.geodetic_latitude, "rad"),
         "release_longitude_rad": (outputs.release_point.longitude, "rad"),
-        "capsule_perigee_altitude_m": (outputs.perigee_altitude, "m"),
-        "capsule_apogee_altitude_m": (outputs.apogee_altitude, "m"),
+        "capsule_perigee_geodetic_altitude_m": (outputs.perigee_geodetic_altitude, "m"),
+        "capsule_apogee_geodetic_altitude_m": (outputs.apogee_geodetic_altitude, "m"),
+        "capsule_perigee_radius_m": (outputs.perigee_radius, "m"),
+        "capsule_apogee_radius_m": (outputs.apogee_radius, "m"),
         "capsule_period_s": (outputs.period, "s"),
-        "spacecraft_perigee_altitude_after_release_m": (spacecraft.perigee_altitude(body.equatorial_radius), "m"),
-        "spacecraft_apogee_altitude_after_release_m": (spacecraft.apogee_altitude(body.equatorial_radius), "m"),
-        "entry_interface_altitude_m": (settings.flight.entry_interface_altitude, "m"),
+        "spacecraft_perigee_geodetic_altitude_after_release_m": (geodetic_altitude(spacecraft.perigee_position, body),
+                                                                 "m"),
+        "spacecraft_apogee_geodetic_altitude_after_release_m": (geodetic_altitude(spacecraft.apogee_position, body),
+                                                                "m"),
+        "spacecraft_perigee_radius_after_release_m": (spacecraft.perigee_radius, "m"),
+        "spacecraft_apogee_radius_after_release_m": (spacecraft.apogee_radius, "m"),
+        "entry_geodetic_altitude_m": (outputs.entry_geodetic_altitude, "m"),
         "entry_time_since_release_s": (outputs.entry_time, "s"),
         "entry_speed_m_per_s": (outputs.entry_speed, "m s-1"),
         "entry_flight_path_angle_rad": (outputs.entry_flight_path_angle, "rad"),
@@ -211,11 +228,11 @@ def _mission_quantities(flown: ReturnFlight, settings: ReturnSettings) -> dict[s
         "entry_relative_flight_path_angle_rad": (outputs.entry_relative_flight_path_angle, "rad"),
         "peak_deceleration_m_per_s2": (outputs.peak_deceleration, "m s-2"),
         "peak_deceleration_g0": (outputs.peak_deceleration_g, "1"),
-        "peak_deceleration_altitude_m": (outputs.peak_deceleration_altitude, "m"),
+        "peak_deceleration_geodetic_altitude_m": (outputs.peak_deceleration_geodetic_altitude, "m"),
         "peak_deceleration_time_since_release_s": (outputs.peak_deceleration_time, "s"),
         "parachute_opening_deceleration_m_per_s2": (outputs.parachute_opening_deceleration, "m s-2"),
         "peak_heat_flux_w_per_m2": (outputs.peak_heat_flux, "W m-2"),
-        "peak_heat_flux_altitude_m": (outputs.peak_heat_flux_altitude, "m"),
+        "peak_heat_flux_geodetic_altitude_m": (outputs.peak_heat_flux_geodetic_altitude, "m"),
         "peak_heat_flux_time_since_release_s": (outputs.peak_heat_flux_time, "s"),
         "flight_time_s": (outputs.flight_time, "s"),
         "downrange_m": (outputs.downrange, "m"),

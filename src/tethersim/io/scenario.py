@@ -92,7 +92,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Self, Union, get_args, get_origin, get_type_hints
 
-import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,

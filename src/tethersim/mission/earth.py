@@ -17,8 +17,8 @@ import numpy as np
 
 from tethersim.mission.errors import CapsuleError, require_finite, require_non_negative, require_positive
 
-__all__ = ["EARTH", "FlightBody", "GroundPoint", "earth_fixed", "geodetic_coordinates", "great_circle_distance",
-           "greenwich_angle", "ground_point"]
+__all__ = ["EARTH", "FlightBody", "GroundPoint", "earth_fixed", "geodetic_altitude", "geodetic_coordinates",
+           "great_circle_distance", "greenwich_angle", "ground_point"]
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,15 @@ def geodetic_coordinates(position_fixed: Sequence[float], body: FlightBody) -> t
     n = a / math.sqrt(1.0 - e2 * sin_lat * sin_lat)
     height = p * cos_lat + z * sin_lat - a * a / n
     return latitude, longitude, height
+
+
+def geodetic_altitude(position: Sequence[float], body: FlightBody) -> float:
+    """Geodetic altitude [m]: the height above the reference ellipsoid, along its normal, of a
+    position [m] from the body's centre.
+
+    Inertial or Earth-fixed alike: a rotation about the polar axis does not change it.
+    """
+    return geodetic_coordinates(position, body)[2]
 
 
 def great_circle_distance(a: Sequence[float], b: Sequence[float], radius: float) -> float:

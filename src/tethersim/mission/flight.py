@@ -40,15 +40,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from tethersim.mission.atmosphere import PiecewiseExponentialAtmosphere
-from tethersim.mission.errors import (
-    CapsuleError,
-    require_finite,
-    require_non_negative,
-    require_positive,
-    require_vector3,
-)
+from tethersim.mission.earth import FlightBody
+from tethersim.mission.errors import CapsuleError, require_positive, require_vector3
 from tethersim.mission.orbit import orbital_elements
-from tethersim.mission.earth import EARTH, FlightBody
 
 __all__ = [
     "Capsule",

@@ -16,7 +16,6 @@ spelling (:func:`canonical`) is the one the fields of laws and controllers must 
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
 
 __all__ = ["BASE_UNITS", "UnitSpellingError", "canonical", "dimension", "readable"]
 

@@ -77,8 +77,6 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
 
         Extremes ignore non-finite samples (NaN if there are none).
     """
-    from tethersim.integrate.problem import RunStatus
-
     code = str(ds.attrs.get("status", "unknown"))
     ok = any(status.code == code and status.ok for status in RunStatus)
     time = _values(ds, "time")
@@ -207,14 +205,16 @@ def mission_summary(ds: xr.Dataset) -> dict[str, Any]:
     dict
         ``mission_status`` and ``mission_status_message``; ``landed`` (bool); and, when the
         end body was released, ``release_time_s``, ``release_length_m``, ``release_angle_deg``,
-        ``release_velocity_deficit_m_per_s``, ``capsule_perigee_altitude_m``,
+        ``release_geodetic_altitude_m``, ``release_velocity_deficit_m_per_s``, the capsule's
+        perigee and apogee (``capsule_perigee_geodetic_altitude_m``, ``..._radius_m``),
         ``entry_speed_m_per_s``, ``entry_flight_path_angle_deg``, ``peak_deceleration_g0``,
-        ``peak_deceleration_altitude_m``, ``peak_heat_flux_w_per_m2``,
-        ``peak_heat_flux_altitude_m``, ``flight_time_s``, ``downrange_m``,
+        ``peak_deceleration_geodetic_altitude_m``, ``peak_heat_flux_w_per_m2``,
+        ``peak_heat_flux_geodetic_altitude_m``, ``flight_time_s``, ``downrange_m``,
         ``landing_latitude_deg``, ``landing_longitude_deg``, ``landing_ground_rate_m_per_s``
         (the sensitivity of the landing point to the release time), ``landing_time_rate``,
-        ``sensitivity_time_step_s``, and the spacecraft's perigee and apogee altitudes after
-        the release.
+        ``sensitivity_time_step_s``, and the spacecraft's perigee and apogee after the
+        release (``spacecraft_perigee_geodetic_altitude_after_release_m``, ...). Every
+        altitude is geodetic.
     """
     a = ds.attrs
     status = str(a.get("mission_status", "unknown"))
@@ -223,12 +223,15 @@ def mission_summary(ds: xr.Dataset) -> dict[str, Any]:
                            "landed": status == "landed"}
     if "release_time_s" not in a:
         return out
-    for name in ("release_time_s", "release_length_m", "release_velocity_deficit_m_per_s", "release_altitude_m",
-                 "capsule_perigee_altitude_m", "capsule_apogee_altitude_m", "entry_speed_m_per_s",
-                 "peak_deceleration_g0", "peak_deceleration_altitude_m", "peak_heat_flux_w_per_m2",
-                 "peak_heat_flux_altitude_m", "flight_time_s", "downrange_m", "landing_ground_rate_m_per_s",
-                 "landing_time_rate", "sensitivity_time_step_s", "spacecraft_perigee_altitude_after_release_m",
-                 "spacecraft_apogee_altitude_after_release_m"):
+    for name in ("release_time_s", "release_length_m", "release_velocity_deficit_m_per_s",
+                 "release_geodetic_altitude_m", "capsule_perigee_geodetic_altitude_m",
+                 "capsule_apogee_geodetic_altitude_m", "capsule_perigee_radius_m", "capsule_apogee_radius_m",
+                 "entry_speed_m_per_s", "peak_deceleration_g0", "peak_deceleration_geodetic_altitude_m",
+                 "peak_heat_flux_w_per_m2", "peak_heat_flux_geodetic_altitude_m", "flight_time_s", "downrange_m",
+                 "landing_ground_rate_m_per_s", "landing_time_rate", "sensitivity_time_step_s",
+                 "spacecraft_perigee_geodetic_altitude_after_release_m",
+                 "spacecraft_apogee_geodetic_altitude_after_release_m", "spacecraft_perigee_radius_after_release_m",
+                 "spacecraft_apogee_radius_after_release_m"):
         out[name] = float(a[name])
     for name in ("release_angle", "entry_flight_path_angle", "landing_latitude", "landing_longitude"):
         out[f"{name}_deg"] = math.degrees(float(a[f"{name}_rad"]))
@@ -237,7 +240,7 @@ def mission_summary(ds: xr.Dataset) -> dict[str, Any]:
 
 
 def format_mission_summary(summary: Mapping[str, Any]) -> str:
-    """A short block of text for a person, from :func:`mission_summary`."""
+    """A short block of text for a person, from :func:`mission_summary` (altitudes geodetic)."""
     s = summary
     lines = [f"mission           {s['mission_status_message']}"]
     if "release_time_s" not in s:
@@ -245,16 +248,21 @@ def format_mission_summary(summary: Mapping[str, Any]) -> str:
     lines += [
         f"release           at {s['release_time_s'] / 60:.5g} min, length {s['release_length_m'] / 1e3:.5g} km, "
         f"phi {s['release_angle_deg']:.4g} deg, phi' {s['release_angle_rate_deg_per_s']:.4g} deg/s, "
-        f"altitude {s['release_altitude_m'] / 1e3:.5g} km",
+        f"geodetic altitude {s['release_geodetic_altitude_m'] / 1e3:.5g} km",
         f"velocity deficit  {s['release_velocity_deficit_m_per_s']:.4g} m/s below the local circular speed",
-        f"capsule orbit     perigee {s['capsule_perigee_altitude_m'] / 1e3:.4g} km, apogee "
-        f"{s['capsule_apogee_altitude_m'] / 1e3:.4g} km; spacecraft after release "
-        f"{s['spacecraft_perigee_altitude_after_release_m'] / 1e3:.5g} x "
-        f"{s['spacecraft_apogee_altitude_after_release_m'] / 1e3:.5g} km",
+        f"capsule orbit     perigee {s['capsule_perigee_geodetic_altitude_m'] / 1e3:.5g} km, apogee "
+        f"{s['capsule_apogee_geodetic_altitude_m'] / 1e3:.5g} km geodetic (radii "
+        f"{s['capsule_perigee_radius_m'] / 1e3:.6g} x {s['capsule_apogee_radius_m'] / 1e3:.6g} km)",
+        f"spacecraft orbit  after release: perigee "
+        f"{s['spacecraft_perigee_geodetic_altitude_after_release_m'] / 1e3:.5g} km, apogee "
+        f"{s['spacecraft_apogee_geodetic_altitude_after_release_m'] / 1e3:.5g} km geodetic (radii "
+        f"{s['spacecraft_perigee_radius_after_release_m'] / 1e3:.6g} x "
+        f"{s['spacecraft_apogee_radius_after_release_m'] / 1e3:.6g} km)",
         f"entry (interface) {s['entry_speed_m_per_s']:.5g} m/s, flight-path angle {s['entry_flight_path_angle_deg']:.4g} deg",
-        f"peak deceleration {s['peak_deceleration_g0']:.4g} g at {s['peak_deceleration_altitude_m'] / 1e3:.4g} km",
+        f"peak deceleration {s['peak_deceleration_g0']:.4g} g at "
+        f"{s['peak_deceleration_geodetic_altitude_m'] / 1e3:.4g} km",
         f"peak heat flux    {s['peak_heat_flux_w_per_m2'] / 1e6:.4g} MW/m^2 at "
-        f"{s['peak_heat_flux_altitude_m'] / 1e3:.4g} km (Sutton-Graves)",
+        f"{s['peak_heat_flux_geodetic_altitude_m'] / 1e3:.4g} km (Sutton-Graves)",
         f"flight            {s['flight_time_s'] / 60:.5g} min, downrange {s['downrange_m'] / 1e3:.6g} km",
         f"landing           {s['landing_latitude_deg']:.4f} deg N, {s['landing_longitude_deg']:.4f} deg E",
         f"sensitivity       {s['landing_ground_rate_m_per_s'] / 1e3:.4g} km of ground per s of release-time "
