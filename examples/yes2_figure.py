@@ -41,7 +41,7 @@ __all__ = ["FLOWN", "SCENARIO", "Yes2Profile", "libration_amplitude", "measure_p
 #: The bundled scenario.
 SCENARIO = Path(__file__).resolve().with_name("yes2.toml")
 
-#: The flown profile (issue 3; see the sources in examples/yes2.toml), SI units.
+#: The flown profile (see the sources in examples/yes2.toml), SI units.
 FLOWN = {
     "stage1_end_length": (3.4e3, 3.6e3),          # m: stage 1 ends at 3.5 +- 0.1 km
     "stage1_end_time": (80 * 60.0, 100 * 60.0),   # s: ... between 80 and 100 min after ejection

@@ -1,4 +1,4 @@
-"""The tether-assisted return in one run (issue 4): examples/yes2_return.toml and the release conditions.
+"""The tether-assisted return in one run: examples/yes2_return.toml and the release conditions.
 
 The YES2 chain is run once (deployment to the release, the capsule's flight, three flights for
 the sensitivity) and each property of the issue is checked on the result. Bands:

@@ -79,7 +79,6 @@ def test_an_unknown_engine_or_law_is_refused():
 
 
 def test_simulate_a_scenario_file(tmp_path: Path):
-    pytest.importorskip("tethersim.io.scenario")
     path = tmp_path / "small.toml"
     path.write_text(SMALL_SCENARIO, encoding="utf-8")
     ds = simulate(path)

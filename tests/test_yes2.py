@@ -1,4 +1,4 @@
-"""The YES2 scenario reproduces the flown profile (issue 3).
+"""The YES2 scenario reproduces the flown profile.
 
 ``examples/yes2.toml`` is read and run once; each number of the flown profile is checked
 against its band, as the issue gives it: stage 1 ends at 3.5 +- 0.1 km between 80 and 100 min

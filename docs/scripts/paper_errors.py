@@ -52,7 +52,7 @@ def hold_tension(formulation, problem, l, phi=0.0):
 
 
 def equilibrium_tension_formula(problem, l):
-    """Spec section 5: P_eq = 3 omega^2 m1 (m2 + m_t/2) l / m [N]."""
+    """docs/model.md, section 7: P_eq = 3 omega^2 m1 (m2 + m_t/2) l / m [N]."""
     p, w = problem.params, problem.reference_rate()
     m_t = p.rho * l
     return 3 * w**2 * (p.m1_0 - m_t) * (p.m2 + m_t / 2) * l / p.total_mass
@@ -64,7 +64,7 @@ def equilibrium_tension_formula(problem, l):
 def part_a(problem):
     print("(a) Tension that holds a vertical 25 km tether still (demo system, circular 330 km)")
     formula = equilibrium_tension_formula(problem, L_STATION)
-    print(f"    P_eq (spec formula)            = {formula:.6f} N")
+    print(f"    P_eq (docs/model.md)               = {formula:.6f} N")
     for f in ("coupled", "corrected", "paper"):
         P = hold_tension(f, problem, L_STATION)
         print(f"    {f:9s} length equation     = {P:.6f} N   ratio to P_eq = {P / formula:.15f}")

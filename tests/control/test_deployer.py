@@ -33,7 +33,7 @@ def test_ceiling_is_the_floor_plus_the_braking() -> None:
 
 
 def test_momentum_flux_is_half_rho_l_dot_squared() -> None:
-    # Spec section 4: at 5 m/s and 0.3 kg/km the flux is 3.75e-3 N.
+    # docs/model.md, section 6: at 5 m/s and 0.3 kg/km the flux is 3.75e-3 N.
     assert momentum_flux(3e-4, 5.0) == pytest.approx(3.75e-3, rel=1e-15)
 
 

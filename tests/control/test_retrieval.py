@@ -134,7 +134,7 @@ TETHERS = {"massless": EXACT, "foton_like": FOTON_LIKE, "heavy": HEAVY}
 
 
 def quasi_steady_angle(params: Parameters, l: np.ndarray, l_dot: float) -> np.ndarray:
-    """``sin 2 phi_qs = -(2 / (3 omega)) d ln I_C / dt`` [rad] (spec section 5)."""
+    """``sin 2 phi_qs = -(2 / (3 omega)) d ln I_C / dt`` [rad] (docs/model.md, section 7)."""
     _, _, I_C, dI_C = gen.mass_functions(l, params.m1_0, params.m2, params.rho)
     return 0.5 * np.arcsin(-2 / (3 * OMEGA) * dI_C * l_dot / I_C)
 

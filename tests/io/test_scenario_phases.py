@@ -1,4 +1,4 @@
-"""Scenario tables of issue 3: [[phases]], [deployer], [attitude] and tether.tension_reference."""
+"""Scenario tables: [[phases]], [deployer], [attitude] and tether.tension_reference."""
 
 import copy
 import hashlib

@@ -1,4 +1,4 @@
-"""Scenario tables of issue 4: [release] and [capsule] (validation only, nothing is run)."""
+"""Scenario tables of a return: [release] and [capsule] (validation only, nothing is run)."""
 
 import copy
 import math

@@ -47,7 +47,7 @@ def spacecraft_distance(state: np.ndarray) -> np.ndarray:
 
 
 def equilibrium_tension(l: float) -> float:
-    """``P_eq = 3 omega^2 m1 (m2 + m_t/2) l / m`` [N] (spec section 5)."""
+    """``P_eq = 3 omega^2 m1 (m2 + m_t/2) l / m`` [N] (docs/model.md, section 7)."""
     m_t = PARAMS.rho * l
     m1 = PARAMS.m1_0 - m_t
     return 3 * OMEGA**2 * m1 * (PARAMS.m2 + m_t / 2) * l / PARAMS.total_mass

@@ -5,8 +5,8 @@ Three independent routes are compared with the committed generated code:
 1. a Lagrangian written again here from the paper's definitions (I_C from eq. 6 as the sum
    over the two points and the tether segment, not the reduced-mass form of eq. 7), turned
    into equations by sympy's ``euler_equations`` (not by our derivation code);
-2. the equations as written out in the spec (section 3), typed here;
-3. for ``paper``: the Lagrangian with the spec's three differences, against the equations
+2. the equations as written out in docs/model.md (section 3), typed here;
+3. for ``paper``: the Lagrangian with the three differences of docs/model.md, section 5, against the equations
    typed from the printed (21).
 
 Expressions are compared by evaluation at random points in 40-digit arithmetic; two
@@ -41,7 +41,7 @@ COORDS = (r, theta, l, phi, alpha)
 
 
 def independent_lagrangian(formulation: str, torque: bool = False) -> tuple[sp.Expr, dict[sp.Expr, sp.Expr], sp.Expr, sp.Expr]:
-    """L = T - Pi, the generalised forces, I_C and m_l, written from the paper's eq. 2-13 and the spec.
+    """L = T - Pi, the generalised forces, I_C and m_l, written from the paper's eq. 2-13 and docs/model.md.
 
     With ``torque``, a control couple ``M_c`` on the spacecraft: the body's absolute angle is
     ``theta + phi + alpha`` (that is the angle of its kinetic term), so the couple's virtual work
@@ -189,14 +189,14 @@ def test_control_torque_response_equals_independent_euler_lagrange(formulation: 
 
 @pytest.mark.parametrize("formulation", ["corrected", "coupled", "paper"])
 def test_control_torque_moves_only_the_spacecraft_angle(formulation: str) -> None:
-    # A pure couple on the body changes only alpha_ddot, by M_c / Iz (spec's absolute-angle form).
+    # A pure couple on the body changes only alpha_ddot, by M_c / Iz (the absolute-angle form of docs/model.md, section 2).
     torque = derive.torque_accelerations(formulation, "elliptic")
     expected = {name: 0 for name in derive.ACCELERATIONS} | {"alpha_ddot": derive.lag.M_c / derive.lag.Iz}
     assert {name: sp.simplify(torque[name]) for name in derive.ACCELERATIONS} == expected
 
 
 def spec_equations(formulation: str, point: dict[str, float]) -> dict[str, mpmath.mpf]:
-    """The equations of the spec, section 3, typed from its text."""
+    """The equations of docs/model.md, section 3, typed from its text."""
     p = {k: mpmath.mpf(v) for k, v in point.items()}
     sin, cos = mpmath.sin, mpmath.cos
     m = p["m1_0"] + p["m2"]

@@ -1,4 +1,4 @@
-"""Analytic results of spec section 5, reproduced by time-domain runs and by the equations.
+"""Analytic results of docs/model.md, section 7, reproduced by time-domain runs and by the equations.
 
 Every tolerance below is either the issue's or follows from an order estimate written next
 to it; none was widened to make a run pass.
@@ -26,7 +26,7 @@ PERIOD = 2 * math.pi / OMEGA
 
 
 def equilibrium_tension_formula(params: Parameters, l: float, omega: float) -> float:
-    """Spec section 5: P_eq = 3 omega^2 m1 (m2 + m_t / 2) l / m [N]."""
+    """docs/model.md, section 7: P_eq = 3 omega^2 m1 (m2 + m_t / 2) l / m [N]."""
     m_t = params.rho * l
     return 3 * omega**2 * (params.m1_0 - m_t) * (params.m2 + m_t / 2) * l / params.total_mass
 
@@ -49,7 +49,7 @@ def test_equilibrium_tension_of_a_vertical_tether(formulation: str, factor: floa
 
 
 def stiffness_matrix(params: Parameters, l: float, omega: float) -> np.ndarray:
-    """Spec section 5: K = [[3 w^2, -k_t], [g_b - 3 w^2, g_b + k_b + k_t]] for q = (phi, alpha)."""
+    """docs/model.md, section 7: K = [[3 w^2, -k_t], [g_b - 3 w^2, g_b + k_b + k_t]] for q = (phi, alpha)."""
     _, _, I_C, _ = gen.mass_functions(l, params.m1_0, params.m2, params.rho)
     P = equilibrium_tension_formula(params, l, omega)
     k_t, k_b = P * params.Delta / I_C, P * params.Delta / params.Iz
@@ -206,7 +206,7 @@ def test_quasi_steady_deflection_of_a_heavy_tether(make_problem, rate: float) ->
 
 @pytest.mark.slow
 def test_constant_equilibrium_tension_with_free_length_grows_at_analytic_rate(make_problem) -> None:
-    """Massless tether, P = P_eq fixed: s^2 = (-2 + sqrt(13)) omega^2 (spec section 5).
+    """Massless tether, P = P_eq fixed: s^2 = (-2 + sqrt(13)) omega^2 (docs/model.md, section 7).
 
     The unstable eigenvector of the linearised (l, phi) system is excited at 1e-9 l_e; the
     rate is measured between 1e-7 and 1e-5 l_e, where nonlinear terms are ~1e-5 relative.

@@ -1,4 +1,4 @@
-"""First integrals: K, the energy, and the work-energy balance (spec sections 2, 3, 5)."""
+"""First integrals: K, the energy, and the work-energy balance (docs/model.md, sections 2, 3, 7)."""
 
 from __future__ import annotations
 

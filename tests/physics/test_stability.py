@@ -1,4 +1,4 @@
-"""Stability of a fixed-length station under the linear feedback law (issue 3).
+"""Stability of a fixed-length station under the linear feedback law.
 
 ``P = m_star omega^2 [a (l - l_c) + b l_dot / omega + c l_c]`` holds the station ``l = l_c``,
 ``phi = 0`` on a circular orbit with ``Delta = 0`` when ``c`` is its equilibrium value. The
@@ -53,7 +53,7 @@ def station_parameters(rho: float) -> Parameters:
 
 
 def mass_polynomials(params: Parameters) -> tuple[Polynomial, Polynomial, Polynomial]:
-    """``m_star(l)`` [kg], ``m_l(l)`` [kg], ``I_C(l)`` [kg m^2] as polynomials in ``l`` [m] (spec section 1)."""
+    """``m_star(l)`` [kg], ``m_l(l)`` [kg], ``I_C(l)`` [kg m^2] as polynomials in ``l`` [m] (docs/model.md, section 1)."""
     length = Polynomial([0.0, 1.0])
     m = params.total_mass
     tether = params.rho * length
@@ -160,7 +160,7 @@ def test_massless_characteristic_polynomial(a: float, b: float) -> None:
 
 
 def test_constant_tension_limit_is_the_spec_instability() -> None:
-    """a = b = 0 is the constant equilibrium tension: growth rate sqrt(sqrt(13) - 2) (spec section 5)."""
+    """a = b = 0 is the constant equilibrium tension: growth rate sqrt(sqrt(13) - 2) (docs/model.md, section 7)."""
     assert largest_real_part(station_parameters(MASSLESS), 0.0, 0.0) == pytest.approx(math.sqrt(math.sqrt(13) - 2), rel=1e-13)
 
 

@@ -1,4 +1,4 @@
-"""The run summary of issue 3 and the result variables of phases, deployer, attitude control and
+"""The run summary and the result variables of phases, deployer, attitude control and
 micro-accelerations, on real runs through :func:`tethersim.simulate`."""
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ FEEDBACK = LinearFeedback(a=4.0, b=3.0, c=3.11, l_c=6e3)
 
 
 def equilibrium_tension(params: Parameters, l: float) -> float:
-    """Spec section 5: P_eq = 3 omega^2 m1 (m2 + m_t / 2) l / m [N]."""
+    """docs/model.md, section 7: P_eq = 3 omega^2 m1 (m2 + m_t / 2) l / m [N]."""
     m_t = params.rho * l
     return 3 * OMEGA**2 * (params.m1_0 - m_t) * (params.m2 + m_t / 2) * l / params.total_mass
 

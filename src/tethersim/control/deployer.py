@@ -14,7 +14,7 @@ A law's demand is held to ``[P_floor_exit, P_ceiling_exit]``; each time the dema
 re-enters that interval is a located event of the run (``deployer_floor``,
 ``deployer_ceiling``, ``deployer_release``).
 
-Exit tension and Lagrangian tension (spec section 4): the paid-out tether is accelerated
+Exit tension and Lagrangian tension (docs/model.md, section 6): the paid-out tether is accelerated
 from rest to ``l_dot`` at the exit, so the ``P`` of the Lagrangian length equation is the
 exit tension minus the momentum flux ``rho l_dot^2 / 2`` (:func:`momentum_flux`). The
 deployer's limits are exit tensions by definition; whether a *law* gives the exit or the
@@ -37,7 +37,7 @@ class DeployerError(ValueError):
 
 
 def momentum_flux(rho: Any, l_dot: Any) -> Any:
-    """``rho l_dot^2 / 2`` [N]: exit tension minus the Lagrangian tension ``P`` (spec section 4).
+    """``rho l_dot^2 / 2`` [N]: exit tension minus the Lagrangian tension ``P`` (docs/model.md, section 6).
 
     Parameters
     ----------

@@ -15,7 +15,7 @@ The numeric values of a law are runtime parameters: one compiled integrator serv
 value (see :meth:`TensionLaw.values`).
 
 Sign convention: ``P > 0`` is traction. The tension set by a law is the Lagrangian
-tension ``P`` of the length equation (spec section 4), not the exit tension at the deployer.
+tension ``P`` of the length equation (docs/model.md, section 6), not the exit tension at the deployer.
 """
 
 from __future__ import annotations

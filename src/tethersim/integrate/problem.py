@@ -284,7 +284,7 @@ class Problem:
     tension_reference : {"lagrangian", "exit"}
         Whether a tension law (``kind == "tension"``) gives the Lagrangian tension ``P``
         of the length equation or the exit tension at the deployer,
-        ``P = P_exit - rho l_dot^2 / 2`` (spec section 4). Length programmes always
+        ``P = P_exit - rho l_dot^2 / 2`` (docs/model.md, section 6). Length programmes always
         produce the Lagrangian tension they need.
     release : PhaseEnd or None
         Release of the end body: an extra end of the last phase (located like the others);

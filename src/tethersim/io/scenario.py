@@ -820,7 +820,7 @@ class CapsuleTable(_Table):
     parachute_ballistic_coefficient: Annotated[float | None, _positive(
         "kg/m^2", "ballistic coefficient under the parachute", "a ballistic coefficient must be positive")] = None
     entry_interface_altitude: Annotated[float, _positive(
-        "m", "altitude of the entry interface (120 km in issue 4)", "an altitude must be positive")]
+        "m", "altitude of the entry interface (120 km is the usual choice for Earth)", "an altitude must be positive")]
     inclination: Annotated[float, _Quantity(
         _ANGLE, "inclination of the orbit plane", lower=0.0, lower_inclusive=True, upper=math.pi,
         reason="an inclination lies between 0 and 180 deg")]

@@ -107,7 +107,7 @@ class FlightSettings:
     atmosphere : PiecewiseExponentialAtmosphere
     capsule : Capsule
     entry_interface_altitude : float
-        Altitude of the entry interface [m] (120 km in issue 4). Its downward crossing is
+        Altitude of the entry interface [m] (120 km is the usual choice for Earth). Its downward crossing is
         recorded; an upward crossing afterwards ends the flight as ``skip_out``.
     time_limit : float
         Longest flight [s].

@@ -1,6 +1,6 @@
 """Release of the end body: its inertial state, and the spacecraft's, from a model state.
 
-The model's geometry (``tethersim.model``, spec eq. 6, CONVENTIONS.md section 3): the system
+The model's geometry (``tethersim.model``, the paper's eq. 6, CONVENTIONS.md section 3): the system
 centre of mass C moves on ``(r, theta)``; in the orbital frame (``x`` up the local vertical,
 ``y`` along the motion, rotating at ``theta_dot``) the spacecraft O1 sits at ``+r1 e`` and the
 end body O2 at ``-r2 e`` from C, with ``e = (cos phi, sin phi)``,

@@ -1,6 +1,6 @@
 """The planar model: three formulations, each in three forms, and the derived outputs.
 
-Formulations (spec section 3):
+Formulations (docs/model.md, section 3):
 
 ``paper``
     Equations (21)/(22) of Aslanov & Stratilatov (2008) as printed, errors included.

@@ -22,7 +22,7 @@ where
 What is neglected (each the caller's to judge):
 
 - **Variable mass.** The tether force is applied as the Lagrangian tension ``P``. The exit
-  tension is ``P + rho l_dot^2 / 2`` (spec section 4), and the paid-out tether, accelerated
+  tension is ``P + rho l_dot^2 / 2`` (docs/model.md, section 6), and the paid-out tether, accelerated
   from rest to ``l_dot`` inside the deployer, pushes back on the spacecraft with its momentum
   flux ``rho l_dot^2`` along ``+e``; how that reaction reaches the rigid structure (where the
   accelerometer is) depends on the deployer. The error is of order ``rho l_dot^2 / m1``:

@@ -2,7 +2,7 @@
 
 This is the one place where equations are typed by hand, so that the paper's results can
 be reproduced with its errors. The OCR of the paper is decoded and the dimensionally
-impossible typesetting slips are repaired as the spec (section 3) lists:
+impossible typesetting slips are repaired as docs/model.md (section 4) lists:
 
 - in ``phi_ddot`` the Coriolis term carries ``1 / (m_star l^2)`` and a minus sign;
 - in the length equation (20) the leading ``1/m_1`` is the reduced mass ``m_l``.

@@ -53,7 +53,7 @@ CENTRAL_BODIES: dict[str, CentralBody] = {
 
 @dataclass(frozen=True)
 class Parameters:
-    """Physical parameters of the planar model (spec section 1).
+    """Physical parameters of the planar model (docs/model.md, section 1).
 
     Parameters
     ----------

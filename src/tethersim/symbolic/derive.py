@@ -16,7 +16,7 @@ Forms
     equations are dropped. Imposing ``theta_ddot = 0`` removes exactly the term by which
     ``coupled`` differs from ``corrected``, so the two coincide on a circular orbit.
 ``dimensionless``
-    The circular form in ``tau = omega t``, ``lambda = l / L`` and the groups of spec section 3.
+    The circular form in ``tau = omega t``, ``lambda = l / L`` and the groups of docs/model.md, section 3.
 """
 
 from __future__ import annotations
@@ -265,7 +265,7 @@ def circular_accelerations(formulation: str) -> dict[str, sp.Expr]:
 
 
 def dimensionless_substitution() -> tuple[dict[sp.Symbol, sp.Expr], dict[str, sp.Expr]]:
-    """The scaling of spec section 3 and the factors that scale each acceleration.
+    """The scaling of docs/model.md, section 3 and the factors that scale each acceleration.
 
     Returns
     -------
@@ -379,7 +379,7 @@ def paper_equations_from_lagrangian() -> dict[str, sp.Expr]:
 
 
 def paper_length_excess() -> sp.Expr:
-    """The term by which the printed ``l_ddot`` exceeds the Lagrangian one (spec section 3)."""
+    """The term by which the printed ``l_ddot`` exceeds the Lagrangian one (docs/model.md, section 3)."""
     s = state_symbols()
     bracket = (s["theta_dot"] + s["phi_dot"]) ** 2 - lag.mu / s["r"] ** 3 * (1 - 3 * sp.cos(s["phi"]) ** 2)
     return sp.Rational(1, 2) * s["dI_C"] * bracket / s["m_l"]

@@ -1,6 +1,6 @@
 """The physics, written once: kinetic energy, potential energy and generalised forces.
 
-This is the single source of the model (spec sections 1–2). Everything else — the
+This is the single source of the model (docs/model.md, sections 1-2). Everything else — the
 equations of motion of the ``corrected`` and ``coupled`` formulations, the tension a length
 programme needs, the first integral, the energy, the moments — is derived from the
 expressions here by :mod:`tethersim.symbolic.derive` and written to
@@ -63,7 +63,7 @@ def symbols() -> dict[str, sp.Basic]:
 
 
 def reduced_masses(l: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """Return ``(m_l, m_star, I_C)`` for deployed length ``l`` (spec section 1).
+    """Return ``(m_l, m_star, I_C)`` for deployed length ``l`` (docs/model.md, section 1).
 
     ``m_l = m1 (m2 + m_t) / m`` is the reduced mass of the length coordinate,
     ``m_star = (2 m1 + m_t)(2 m2 + m_t)/(4 m) - m_t/6`` and ``I_C = m_star l^2`` the moment
@@ -121,7 +121,7 @@ def mass_function_values(l: sp.Expr) -> dict[sp.Expr, sp.Expr]:
 
 
 def physical_lagrangian() -> Lagrangian:
-    """The model of spec section 2: T (eq. 10), Pi to second order in l/r, Q of the tension
+    """The model of docs/model.md, section 2: T (eq. 10), Pi to second order in l/r, Q of the tension
     and of the control torque ``M_c`` on the spacecraft (``Q_theta = Q_phi = Q_alpha = M_c``,
     since the body's absolute angle is ``theta + phi + alpha``)."""
     r, theta, l, phi, alpha = (q_funcs[n] for n in COORDINATES)
@@ -147,7 +147,7 @@ def physical_lagrangian() -> Lagrangian:
 
 
 def paper_lagrangian() -> Lagrangian:
-    """The energies and forces behind the printed equations (21) (spec section 3, ``paper``).
+    """The energies and forces behind the printed equations (21) (docs/model.md, section 3, ``paper``).
 
     Differs from :func:`physical_lagrangian` in the body gravity gradient
     (``cos^2(alpha)`` for ``cos^2(phi + alpha)``, no ``2 Iy - Ix - Iz`` term, eq. 12–13 as
