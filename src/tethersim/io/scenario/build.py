@@ -1,0 +1,301 @@
+"""The scenario: read, checked as a whole, built into a Problem (nothing is integrated)."""
+
+import hashlib
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Self
+
+from pydantic import PrivateAttr, ValidationError, model_validator
+
+from tethersim.integrate.problem import (
+    EventSettings,
+    InitialTetherState,
+    Problem,
+    ProblemError,
+    SolverSettings,
+)
+from tethersim.model.parameters import ParameterError, Parameters
+
+from tethersim.io.scenario.fields import _ChecksFailed, _number, _relabel, _toml, ScenarioError
+from tethersim.io.scenario.messages import _explain_all, _message, _syntax_hint
+from tethersim.io.scenario.render import _render_table
+from tethersim.io.scenario.tables import (
+    ScenarioTables,
+    _PARAMETER_FIELDS,
+    _PROBLEM_FIELDS,
+    NominalProgrammeLawTable,
+)
+
+
+class Scenario(ScenarioTables):
+    """A checked scenario file; :meth:`to_problem` gives the core :class:`Problem`.
+
+    Build it with :meth:`from_toml`, :meth:`from_text` or :meth:`from_dict`; they raise
+    :class:`ScenarioError` listing every problem at once. The fields are the tables of the
+    file, with values in SI units.
+    """
+
+    _problem: Problem | None = PrivateAttr(default=None)
+    _text: str | None = PrivateAttr(default=None)
+    _source: str = PrivateAttr(default="<dict>")
+
+    # ---- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Self:
+        """Read a scenario file (UTF-8 TOML).
+
+        Raises
+        ------
+        ScenarioError
+            If the file is not valid TOML or the scenario is invalid.
+        OSError
+            If the file cannot be read.
+        """
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ScenarioError([f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})"], str(path)) from None
+        return cls.from_text(text, source=str(path))
+
+    @classmethod
+    def from_text(cls, text: str, source: str = "<string>") -> Self:
+        """Read a scenario from TOML text; ``source`` names it in messages."""
+        try:
+            document = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError([f"{source}: TOML syntax error: {exc}{_syntax_hint(text, str(exc))}"], source) from None
+        scenario = cls.from_dict(document, source=source)
+        scenario._text = text
+        return scenario
+
+    @classmethod
+    def from_dict(cls, document: Mapping[str, Any], source: str = "<dict>") -> Self:
+        """Build a scenario from nested dicts (tables), values as SI numbers or unit strings.
+
+        Parameters
+        ----------
+        document : mapping
+            ``{"scenario": {"name": ...}, "spacecraft": {"mass": "6000 kg", ...}, ...}``.
+        source : str
+            Names the scenario in messages.
+
+        Raises
+        ------
+        ScenarioError
+            Listing every problem found.
+        """
+        base = Path(source).parent if source not in ("<dict>", "<string>") else Path.cwd()
+        try:
+            scenario = cls.model_validate(document, context={"base": str(base)})
+        except ValidationError as exc:
+            raise ScenarioError(_explain_all(exc, document), source) from None
+        scenario._source = source
+        return scenario
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _assemble(cls, document: Any, handler: Any) -> Self:
+        """After the tables are valid on their own, check them together and build the Problem."""
+        scenario = handler(document)
+        scenario._problem = scenario._build_problem(document if isinstance(document, Mapping) else {})
+        return scenario
+
+    # ---- results --------------------------------------------------------------------------
+
+    def to_problem(self) -> Problem:
+        """The core problem, in plain SI floats."""
+        assert self._problem is not None
+        return self._problem
+
+    def accelerometer_point(self) -> tuple[float, float]:
+        """Position [m] of the accelerometer on the spacecraft body axes (x1, y1): the
+        ``[accelerometer]`` table, or the centre of mass ``(0, 0)`` without one."""
+        if self.accelerometer is None:
+            return (0.0, 0.0)
+        return (self.accelerometer.x_body, self.accelerometer.y_body)
+
+    @property
+    def text(self) -> str:
+        """The TOML text the scenario was read from, or (when built from dicts) a canonical
+        rendering: every table in schema order, values in SI with their unit as a comment."""
+        return self._text if self._text is not None else self._render()
+
+    @property
+    def sha256(self) -> str:
+        """Hex SHA-256 digest of :attr:`text` (UTF-8)."""
+        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
+
+    @property
+    def name(self) -> str:
+        """The scenario's name (``scenario.name`` of the file)."""
+        return self.scenario.name
+
+    @property
+    def source(self) -> str:
+        """Where the scenario came from: a path, ``"<string>"`` or ``"<dict>"``."""
+        return self._source
+
+    # ---- checks across tables and the core objects ----------------------------------------
+
+    def _build_problem(self, document: Mapping[str, Any]) -> Problem:
+        """Check the relations between tables, then build the core objects.
+
+        Raises
+        ------
+        _ChecksFailed
+            With one message per problem, in the TOML field names.
+        """
+        messages: list[str] = []
+        body = self.central_body.body()
+        try:
+            params: Parameters | None = Parameters(
+                m1_0=self.spacecraft.mass,
+                m2=self.end_body.mass,
+                rho=self.tether.linear_density,
+                Ix=self.spacecraft.Ix,
+                Iy=self.spacecraft.Iy,
+                Iz=self.spacecraft.Iz,
+                Delta=self.spacecraft.exit_arm,
+                mu=body.mu,
+            )
+        except ParameterError as exc:
+            params = None
+            messages.append(_relabel(exc, _PARAMETER_FIELDS))
+        orbit = self.orbit.build(body)
+        if (self.tension is None) == (self.phases is None):
+            given = "both [tension] and [[phases]]" if self.tension is not None else "neither"
+            raise _ChecksFailed([f"tension, phases: {given} given; give one law in [tension], or a chain of [[phases]]"])
+        if self.phases is not None and not self.phases:
+            raise _ChecksFailed(["phases: empty; give at least one [[phases]] entry"])
+        for name in ("tension", "after_target"):
+            if isinstance(getattr(self, name), NominalProgrammeLawTable):
+                raise _ChecksFailed([f'{name}.law = "nominal_programme": only in a [[phases]] entry (its reference '
+                                     "is the run of the nominal law in that phase)"])
+        phases = tuple(phase.build() for phase in self.phases) if self.phases is not None else ()
+        law = self.tension.build() if self.tension is not None else phases[0].law
+        first_law_field = "" if self.tension is not None else " of phases[0].tension"
+        law_after_target = self.after_target.build() if self.after_target is not None else None
+        omega = orbit.rate(body.mu)
+        if phases and (self.events.target_length is not None or self.after_target is not None):
+            messages.append(
+                "events.target_length, after_target: not used with [[phases]]; end a phase with "
+                '[[phases.ends]] quantity = "length" instead'
+            )
+
+        length_rate = self.initial.length_rate
+        if length_rate is None and law.kind == "length":
+            length_rate = law.initial_rate(self.initial.length, omega)  # type: ignore[attr-defined]
+        if length_rate is None:
+            messages.append(
+                f"initial.length_rate: missing; the tension law {law.name!r}{first_law_field} needs the "
+                "initial deployment rate [m/s] (only a length programme implies it)"
+            )
+        if self.events.on_target == "switch" and law_after_target is None:
+            messages.append('after_target: missing table; events.on_target = "switch" needs the law to switch to')
+        if self.events.on_target != "switch" and law_after_target is not None:
+            messages.append(
+                f"after_target: the table is given, but events.on_target = {_toml(self.events.on_target)}; "
+                'set on_target = "switch" or remove [after_target]'
+            )
+        target = self.events.target_length
+        if params is not None and target is not None and target >= params.max_length():
+            messages.append(
+                _message(
+                    document,
+                    ["events.target_length"],
+                    f"beyond the stored tether; expected < {_number(params.max_length())} m "
+                    "(spacecraft.mass / tether.linear_density)",
+                )
+            )
+        simulation = self.simulation
+        if simulation.duration is not None:
+            duration = simulation.duration
+        else:
+            duration = simulation.duration_orbits * 2.0 * math.pi / omega  # type: ignore[operator]
+        messages += self._return_messages(document, params, duration)
+        messages += self._nominal_programme_messages()
+        if messages:
+            raise _ChecksFailed(messages)
+        assert params is not None and length_rate is not None
+        try:
+            problem = Problem(
+                params=params,
+                orbit=orbit,
+                initial=InitialTetherState(
+                    l=self.initial.length,
+                    l_dot=length_rate,
+                    phi=self.initial.phi,
+                    phi_dot=self.initial.phi_rate,
+                    alpha=self.initial.alpha,
+                    alpha_dot=self.initial.alpha_rate,
+                ),
+                law=law if not phases else None,
+                phases=phases,
+                deployer=self.deployer.build() if self.deployer is not None else None,
+                attitude=self.attitude.build() if self.attitude is not None else None,
+                tension_reference=self.tether.tension_reference,
+                release=self.release.build() if self.release is not None else None,
+                duration=duration,
+                output_step=simulation.output_step if simulation.output_step is not None else duration / 1000.0,
+                formulation=simulation.formulation,
+                dimensionless=simulation.dimensionless,
+                events=EventSettings(
+                    target_length=target,
+                    on_target=self.events.on_target,
+                    law_after_target=law_after_target,
+                    on_slack=self.events.on_slack,
+                    minimum_length=self.events.minimum_length,
+                ),
+                solver=SolverSettings(
+                    engine=simulation.engine, tolerance=simulation.tolerance, max_steps=simulation.max_steps
+                ),
+            )
+            return problem
+        except ProblemError as exc:
+            raise _ChecksFailed([_relabel(exc, _PROBLEM_FIELDS)]) from None
+
+    def _nominal_programme_messages(self) -> list[str]:
+        """A nominal programme tracks the Lagrangian tension of its nominal run."""
+        tracking = any(isinstance(table.tension, NominalProgrammeLawTable) for table in self.phases or ())
+        if tracking and self.tether.tension_reference != "lagrangian":
+            return ['tether.tension_reference = "exit": a nominal_programme tracks the Lagrangian tension '
+                    'of its nominal run; expected "lagrangian"']
+        return []
+
+    def _return_messages(self, document: Mapping[str, Any], params: Parameters | None, duration: float) -> list[str]:
+        """The checks of [release] and [capsule] against each other and the other tables."""
+        messages = []
+        if self.release is not None and self.capsule is None:
+            messages.append("capsule: missing table; [release] needs [capsule] (the capsule and the orbit plane "
+                            "of its flight after the release)")
+        if self.capsule is not None and self.release is None:
+            messages.append("release: missing table; [capsule] needs [release] (when the end body is released)")
+        if self.capsule is not None and self.central_body.name != "earth":
+            given = ["central_body.name"] if self.central_body.name is not None else ["central_body.mu"]
+            messages.append(_message(document, given, 'the capsule flies in the Earth\'s gravity and atmosphere '
+                                                      '(WGS-84, J2, US76); expected central_body.name = "earth"'))
+        end = self.release.build() if self.release is not None else None
+        if end is not None and end.quantity == "length" and params is not None and end.value >= params.max_length():
+            messages.append(_message(document, ["release.value"], "beyond the stored tether; expected < "
+                                     f"{_number(params.max_length())} m (spacecraft.mass / tether.linear_density)"))
+        if end is not None and end.quantity == "time" and end.value >= duration:
+            messages.append(_message(document, ["release.value"], "at or after the end of the run; expected < "
+                                     f"{_number(duration)} s (simulation.duration)"))
+        return messages
+
+    # ---- canonical text -------------------------------------------------------------------
+
+    def _render(self) -> str:
+        """TOML text of the scenario: tables in schema order, SI values, a comment per line."""
+        blocks: list[str] = []
+        for table_name in type(self).model_fields:
+            table = getattr(self, table_name)
+            if isinstance(table, list):
+                for entry in table:
+                    _render_table(blocks, f"[[{table_name}]]", table_name, entry)
+            elif table is not None:
+                _render_table(blocks, f"[{table_name}]", table_name, table)
+        return "\n\n".join(blocks) + "\n"

@@ -1,0 +1,716 @@
+"""The tables of a scenario file, one pydantic model each, and the root of the file.
+
+Each table checks its own fields (unknown keys are errors) and builds its core object
+(:mod:`tethersim.control`, :mod:`tethersim.integrate`, :mod:`tethersim.mission`);
+:class:`ScenarioTables` is the file: one field per table.
+"""
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Annotated, Any, Literal, Self, Union, get_type_hints
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    StrictBool,
+    ValidationInfo,
+    create_model,
+    model_validator,
+)
+
+from tethersim.mission.atmosphere import US76, exponential_atmosphere
+from tethersim.mission.earth import EARTH
+from tethersim.mission.flight import Capsule, FlightSettings, Parachute
+from tethersim.mission.settings import ReturnSettings
+from tethersim.control.attitude import ATTITUDE_CONTROLLERS, AttitudeControl, AttitudeError
+from tethersim.control.deployer import Deployer, DeployerError
+from tethersim.control.tabulated import INTERPOLATIONS, HistoryError, NominalTracking, read_history, tabulated_law
+from tethersim.control.tension import LAWS, LawError, TensionLaw
+from tethersim.integrate.problem import (
+    END_QUANTITIES,
+    FORMULATIONS,
+    CircularOrbit,
+    EllipticOrbit,
+    EventSettings,
+    Phase,
+    PhaseEnd,
+    Problem,
+    ProblemError,
+    SolverSettings,
+)
+from tethersim.model.dimensions import readable
+from tethersim.model.parameters import CENTRAL_BODIES, CentralBody
+from tethersim.io.units import DIMENSIONLESS, UnitError, to_si
+
+from tethersim.io.scenario.fields import _ANGLE, _non_negative, _NonEmptyText, _number, _positive, _Quantity, _quoted, _RATE, _split_core_message, _TableError, _toml
+
+
+class _Table(BaseModel):
+    """A TOML table: unknown keys are errors, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ScenarioInfo(_Table):
+    """``[scenario]``: what the scenario is called and what it is for."""
+
+    name: _NonEmptyText = Field(description="name of the scenario")
+    description: _NonEmptyText | None = Field(None, description="what the scenario is for")
+
+
+class CentralBodyTable(_Table):
+    """``[central_body]``: a catalogue name, or both ``mu`` and ``radius``."""
+
+    name: Literal[tuple(CENTRAL_BODIES)] | None = Field(  # type: ignore[valid-type]
+        None, description="catalogue name of the central body"
+    )
+    mu: Annotated[float | None, _positive("m^3/s^2", "gravitational parameter mu", "mu must be positive")] = None
+    radius: Annotated[float | None, _positive("m", "equatorial radius", "the radius must be positive")] = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Self:
+        custom = [key for key in ("mu", "radius") if getattr(self, key) is not None]
+        if self.name is not None and custom:
+            raise _TableError(("name", *custom), "give either name or both mu and radius, not both")
+        if self.name is None and not custom:
+            forms = f"name (one of {_quoted(CENTRAL_BODIES)}) or both mu [m^3/s^2] and radius [m]"
+            raise _TableError(("name",), f"missing; give {forms}")
+        if self.name is None and len(custom) == 1:
+            (missing,) = {"mu", "radius"} - set(custom)
+            raise _TableError((missing,), f"missing; with {custom[0]} given, {missing} is needed too")
+        return self
+
+    def body(self) -> CentralBody:
+        """The central body: from the catalogue, or a custom one named ``"custom"``."""
+        if self.name is not None:
+            return CENTRAL_BODIES[self.name]
+        return CentralBody("custom", mu=self.mu, radius=self.radius)  # type: ignore[arg-type]
+
+
+_MASS_REASON = "a mass must be positive"
+
+
+_INERTIA_REASON = "a principal moment of inertia must be positive"
+
+
+class SpacecraftTable(_Table):
+    """``[spacecraft]``: the rigid spacecraft that holds the stored tether."""
+
+    mass: Annotated[float, _positive("kg", "spacecraft mass m1_0, including the stored tether", _MASS_REASON)]
+    Ix: Annotated[float, _positive("kg m^2", "principal moment of inertia about the body axis x", _INERTIA_REASON)]
+    Iy: Annotated[float, _positive("kg m^2", "principal moment of inertia about y", _INERTIA_REASON)]
+    Iz: Annotated[float, _positive("kg m^2", "principal moment of inertia about z, the orbit normal", _INERTIA_REASON)]
+    exit_arm: Annotated[
+        float,
+        _non_negative(
+            "m", "distance Delta from the spacecraft centre of mass to the tether exit point", "a distance cannot be negative"
+        ),
+    ]
+
+
+class EndBodyTable(_Table):
+    """``[end_body]``: the point mass at the far end of the tether."""
+
+    mass: Annotated[float, _positive("kg", "end-body mass m2", _MASS_REASON)]
+
+
+class TetherTable(_Table):
+    """``[tether]``: the heavy, inextensible tether."""
+
+    linear_density: Annotated[
+        float, _non_negative("kg/m", "tether linear density rho (0: massless)", "a density cannot be negative")
+    ]
+    tension_reference: Literal["lagrangian", "exit"] = Field(
+        "lagrangian",
+        description="what the tension laws set: the Lagrangian P of the length equation, or the exit "
+        "tension at the deployer, P + rho l_dot^2 / 2",
+    )
+
+
+_BELOW_SURFACE = "the orbit would be at or below the surface"
+
+
+_ORBIT_KIND = "orbit kind (circular or elliptic)"
+
+
+class CircularOrbitTable(_Table):
+    """``[orbit]`` with ``kind = "circular"``."""
+
+    kind: Literal["circular"] = Field(description=_ORBIT_KIND)
+    altitude: Annotated[float, _positive("m", "altitude of the centre of mass above the surface", _BELOW_SURFACE)]
+
+    def build(self, body: CentralBody) -> CircularOrbit:
+        """The core orbit: radius = body radius + altitude [m]."""
+        return CircularOrbit(radius=body.radius + self.altitude)
+
+
+class EllipticOrbitTable(_Table):
+    """``[orbit]`` with ``kind = "elliptic"``, started at ``true_anomaly``."""
+
+    kind: Literal["elliptic"] = Field(description=_ORBIT_KIND)
+    perigee_altitude: Annotated[float, _positive("m", "perigee altitude above the surface", _BELOW_SURFACE)]
+    apogee_altitude: Annotated[float, _positive("m", "apogee altitude above the surface", _BELOW_SURFACE)]
+    true_anomaly: Annotated[float, _Quantity(_ANGLE, "true anomaly of the starting point")]
+
+    @model_validator(mode="after")
+    def _apogee_above_perigee(self) -> Self:
+        if self.apogee_altitude < self.perigee_altitude:
+            raise _TableError(
+                ("apogee_altitude",),
+                f"below the perigee altitude; expected >= perigee_altitude ({_number(self.perigee_altitude)} m)",
+            )
+        return self
+
+    def build(self, body: CentralBody) -> EllipticOrbit:
+        """The core orbit state at the starting point (radii = body radius + altitudes [m])."""
+        return EllipticOrbit.from_perigee_apogee(
+            body.mu, body.radius + self.perigee_altitude, body.radius + self.apogee_altitude, self.true_anomaly
+        )
+
+
+class InitialTable(_Table):
+    """``[initial]``: the tether and attitude state at t = 0."""
+
+    length: Annotated[float, _positive("m", "deployed tether length l", "the deployed length must be positive")]
+    length_rate: Annotated[
+        float | None, _Quantity("m/s", "deployment rate l_dot (a length programme implies it if omitted)")
+    ] = None
+    phi: Annotated[float, _Quantity(_ANGLE, "tether angle from the local vertical, + in the direction of motion")]
+    phi_rate: Annotated[float, _Quantity(_RATE, "rate of phi")]
+    alpha: Annotated[float, _Quantity(_ANGLE, "angle of the spacecraft body axis from the tether")]
+    alpha_rate: Annotated[float, _Quantity(_RATE, "rate of alpha")]
+
+
+def _build_core(table: _Table, core_class: type, key: str, error: type[Exception]) -> Any:
+    """The core object named by a table's ``key``, built from the table's other keys.
+
+    A core error ``"<name>.<field> = ...: reason"`` becomes a :class:`_TableError` on that
+    field of the table (or on ``key`` when the message names no field).
+    """
+    names = core_class.parameter_names()
+    try:
+        return core_class(**{name: getattr(table, name) for name in names})
+    except error as exc:
+        split = _split_core_message(str(exc), {f"{core_class.name}.{name}": name for name in names})
+        if split is None:
+            raise _TableError((key,), str(exc)) from None
+        keys, rest = split
+        raise _TableError(keys, rest.partition(": ")[2] or rest) from None
+
+
+def _core_table(core_class: type, key: str, choices: Sequence[str], kind: str, description: str,
+                base: type[_Table]) -> type[_Table]:
+    """The table of one registered core class: ``key = "<name>"`` and its parameters in their units.
+
+    ``kind`` names the class in the parameters' meanings (``"law"``: "parameter a of the
+    'linear_feedback' law"); ``description`` is that of ``key``, followed by the ``choices``.
+    """
+    fields: dict[str, Any] = {key: (Literal[core_class.name], Field(description=f"{description} ({', '.join(choices)})"))}
+    for name, unit in zip(core_class.parameter_names(), core_class.units, strict=True):
+        meaning = f"parameter {name} of the {core_class.name!r} {kind}"
+        fields[name] = (Annotated[float, _Quantity(readable(unit), meaning)], ...)  # the core's UDUNITS, as pint reads it
+    return create_model(f"{core_class.__name__}Table", __base__=base, __doc__=core_class.__doc__, **fields)
+
+
+class _LawTable(_Table):
+    """Base of ``[tension]`` and ``[after_target]``; :func:`_law_table` makes one per law."""
+
+    _law: TensionLaw | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _build_law(self) -> Self:
+        self._law = _build_core(self, LAWS[self.law], "law", LawError)  # type: ignore[attr-defined]
+        return self
+
+    def build(self) -> TensionLaw:
+        """The core tension law."""
+        assert self._law is not None
+        return self._law
+
+
+def _law_table(law: type[TensionLaw]) -> type[_LawTable]:
+    """The table of one registered law: ``law = "<name>"`` and its parameters in their units."""
+    return _core_table(law, "law", list(LAWS), "law", "tension law or length programme", _LawTable)  # type: ignore[return-value]
+
+
+class TabulatedLawTable(_LawTable):
+    """``law = "tabulated"``: replay a history read from a CSV file (time and tension, or time
+    and length; see :func:`tethersim.control.tabulated.read_history`)."""
+
+    law: Literal["tabulated"] = Field(description="replay a tabulated history from a CSV file")
+    file: _NonEmptyText = Field(description="CSV file with columns 'time [s]' and 'tension [N]' or 'length [m]', "
+                                            "relative to the scenario file")
+    interpolation: Literal[tuple(sorted({i for values in INTERPOLATIONS.values() for i in values}))] = Field(  # type: ignore[valid-type]
+        description="linear or pchip (tension history), cubic_spline (length history)")
+    initial_rate: Annotated[float | None, _Quantity("m/s", "length rate the spline starts with (length history)")] = None
+
+    @model_validator(mode="after")
+    def _build_law(self, info: ValidationInfo) -> Self:  # type: ignore[override]
+        base = Path((info.context or {}).get("base", "."))
+        path = Path(self.file) if Path(self.file).is_absolute() else base / self.file
+        try:
+            self._law = tabulated_law(read_history(path), self.interpolation, self.initial_rate)
+        except HistoryError as exc:
+            raise _TableError(("file",), str(exc)) from None
+        except OSError as exc:
+            raise _TableError(("file",), f"cannot read {path}: {exc.strerror or exc}") from None
+        return self
+
+
+_LAW_TABLES: dict[str, type[_LawTable]] = {name: _law_table(law) for name, law in LAWS.items()}
+
+
+_LAW_TABLES["tabulated"] = TabulatedLawTable
+
+
+_BUILT_IN_LAW_TABLE = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]  # type: ignore[valid-type]
+
+
+class NominalProgrammeLawTable(_LawTable):
+    """``law = "nominal_programme"`` (in a phase): track the run of a nominal law.
+
+    The reference is the run of the same scenario with the nominal law in this phase
+    (``[phases.tension.nominal]``, any other law), integrated when the run starts (never when
+    the scenario is read or checked); this phase then applies ``P = P_nom(t) + m_star
+    omega^2 [k_l (l - l_ref(t)) + k_v (l_dot - l_dot_ref(t)) / omega]``
+    (:class:`tethersim.control.tabulated.NominalTracking`) with the phase's own ends.
+    Requires ``tether.tension_reference = "lagrangian"`` (the reference tension is the
+    Lagrangian one).
+    """
+
+    law: Literal["nominal_programme"] = Field(description="track the run of a nominal law by feedback")
+    k_l: Annotated[float, _Quantity("1", "gain on the length error")]
+    k_v: Annotated[float, _Quantity("1", "gain on the rate error")]
+    nominal: _BUILT_IN_LAW_TABLE = Field(description="the nominal law whose run is tracked")
+
+    @model_validator(mode="after")
+    def _build_law(self) -> Self:  # type: ignore[override]
+        self._law = NominalTracking(self.nominal.build(), self.k_l, self.k_v)
+        return self
+
+
+_LAW_TABLES["nominal_programme"] = NominalProgrammeLawTable
+
+
+_ORBIT_TABLES: dict[str, type[_Table]] = {"circular": CircularOrbitTable, "elliptic": EllipticOrbitTable}
+
+
+OrbitTable = Annotated[Union[tuple(_ORBIT_TABLES.values())], Field(discriminator="kind")]  # type: ignore[valid-type]
+
+
+LawTable = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]  # type: ignore[valid-type]
+
+
+_END_MEANINGS = {
+    "length": "deployed length l",
+    "duration": "time since the phase started",
+    "angle": "tether angle phi to the local vertical",
+    "length_rate": "deployment rate l_dot",
+    "spacecraft_angle": "spacecraft angle phi + alpha to the local vertical",
+    "time": "time since the start of the run",
+}
+
+
+class PhaseEndTable(_Table):
+    """An entry of ``[[phases.ends]]``: the phase ends when ``quantity`` crosses ``value``."""
+
+    quantity: Literal[tuple(END_QUANTITIES)] = Field(  # type: ignore[valid-type]
+        description="what ends the phase: " + ", ".join(f"{q} [{readable(u)}]" for q, u in END_QUANTITIES.items())
+    )
+    value: Any = Field(description="the value whose crossing ends the phase, in the unit of the quantity")
+    direction: Literal["any", "increasing", "decreasing"] = Field(
+        "any", description="which crossings count (any, increasing, decreasing)"
+    )
+
+    _end: PhaseEnd | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _build_end(self) -> Self:
+        unit = readable(END_QUANTITIES[self.quantity])  # the core's UDUNITS, as pint reads it
+        try:
+            value = to_si(self.value, unit)
+        except UnitError as exc:
+            raise _TableError(("value",), f"{exc.reason} (the {_END_MEANINGS[self.quantity]})") from None
+        try:
+            self._end = PhaseEnd(self.quantity, value, self.direction)
+        except ProblemError as exc:
+            raise _TableError(("value",), str(exc).partition(": ")[2] or str(exc)) from None
+        return self
+
+    def build(self) -> PhaseEnd:
+        """The core phase end."""
+        assert self._end is not None
+        return self._end
+
+
+class PhaseTable(_Table):
+    """An entry of ``[[phases]]``: a name, a ``[phases.tension]`` law and its ``[[phases.ends]]``."""
+
+    name: _NonEmptyText = Field(description="name of the phase")
+    tension: LawTable  # type: ignore[valid-type]
+    ends: list[PhaseEndTable] = Field(
+        default_factory=list, description="what ends the phase (none: it lasts to the end of the run)"
+    )
+
+    def build(self) -> Phase:
+        """The core phase."""
+        return Phase(self.tension.build(), tuple(end.build() for end in self.ends), self.name)
+
+
+class DeployerTable(_Table):
+    """``[deployer]``: a brake-only deployer; the laws' demand is held between its limits."""
+
+    floor_tension: Annotated[
+        float, _positive("N", "friction floor of the exit tension at rest", "the deployer's friction must be positive")
+    ]
+    floor_rate_coefficient: Annotated[
+        float,
+        _non_negative("N s^2/m^2", "growth of the friction floor with the square of the deployment rate",
+                      "the friction cannot fall with the rate"),
+    ]
+    maximum_braking: Annotated[
+        float, _positive("N", "strongest braking the brake adds to the friction", "a braking force must be positive")
+    ]
+
+    _deployer: Deployer | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _build_deployer(self) -> Self:
+        try:
+            self._deployer = Deployer(self.floor_tension, self.floor_rate_coefficient, self.maximum_braking)
+        except DeployerError as exc:  # the ranges of the fields already hold the core's checks
+            raise _TableError(("floor_tension",), str(exc).partition(": ")[2] or str(exc)) from None
+        return self
+
+    def build(self) -> Deployer:
+        """The core deployer."""
+        assert self._deployer is not None
+        return self._deployer
+
+
+class _AttitudeTable(_Table):
+    """Base of the ``[attitude]`` tables; :func:`_attitude_table` makes one per controller."""
+
+    _controller: AttitudeControl | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _build_controller(self) -> Self:
+        self._controller = _build_core(self, ATTITUDE_CONTROLLERS[self.control], "control",  # type: ignore[attr-defined]
+                                       AttitudeError)
+        return self
+
+    def build(self) -> AttitudeControl:
+        """The core attitude controller."""
+        assert self._controller is not None
+        return self._controller
+
+
+def _attitude_table(controller: type[AttitudeControl]) -> type[_AttitudeTable]:
+    """The table of one controller: ``control = "<name>"`` and its parameters in their units."""
+    return _core_table(controller, "control", list(ATTITUDE_CONTROLLERS), "attitude control",  # type: ignore[return-value]
+                       "attitude controller", _AttitudeTable)
+
+
+class AccelerometerTable(_Table):
+    """``[accelerometer]``: where the micro-accelerations are sensed (optional; default: the
+    spacecraft's centre of mass)."""
+
+    x_body: Annotated[float, _Quantity("m", "position of the accelerometer along the body axis x1 from the "
+                                            "spacecraft centre of mass")]
+    y_body: Annotated[float, _Quantity("m", "position of the accelerometer along the body axis y1")]
+
+
+_ATTITUDE_TABLES: dict[str, type[_AttitudeTable]] = {
+    name: _attitude_table(controller) for name, controller in ATTITUDE_CONTROLLERS.items()
+}
+
+
+AttitudeTable = Annotated[Union[tuple(_ATTITUDE_TABLES.values())], Field(discriminator="control")]  # type: ignore[valid-type]
+
+
+_EVENT_DEFAULTS = EventSettings()
+
+
+_SOLVER_DEFAULTS = SolverSettings()
+
+
+_PROBLEM_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Problem) if f.default is not dataclasses.MISSING}
+
+
+# The allowed words of the core settings (Literal types), so that the file accepts exactly those.
+_EVENT_CHOICES = get_type_hints(EventSettings)
+
+
+_SOLVER_CHOICES = get_type_hints(SolverSettings)
+
+
+class EventsTable(_Table):
+    """``[events]``: what ends or switches a run (optional table)."""
+
+    target_length: Annotated[
+        float | None, _positive("m", "length whose crossing is an event", "the target length must be positive")
+    ] = None
+    on_target: _EVENT_CHOICES["on_target"] = Field(  # type: ignore[valid-type]
+        _EVENT_DEFAULTS.on_target, description="at the target length: stop, or switch to [after_target]"
+    )
+    on_slack: _EVENT_CHOICES["on_slack"] = Field(  # type: ignore[valid-type]
+        _EVENT_DEFAULTS.on_slack, description="when the law asks for negative tension: stop, or clip it to zero"
+    )
+    minimum_length: Annotated[
+        float,
+        _non_negative("m", "length at which a retrieval ends (end body docked)", "the minimum length cannot be negative"),
+    ] = _EVENT_DEFAULTS.minimum_length
+
+
+class SimulationTable(_Table):
+    """``[simulation]``: how long, how often, which equations and which engine."""
+
+    duration: Annotated[float | None, _positive("s", "end time of the run", "the duration must be positive")] = None
+    duration_orbits: Annotated[
+        float | None,
+        _positive(DIMENSIONLESS, "end time in periods of the reference orbit", "the duration must be positive"),
+    ] = None
+    output_step: Annotated[
+        float | None, _positive("s", "spacing of the output samples (default: duration/1000)", "a step must be positive")
+    ] = None
+    formulation: Literal[FORMULATIONS] = Field(  # type: ignore[valid-type]
+        _PROBLEM_DEFAULTS["formulation"], description="equations of motion"
+    )
+    dimensionless: StrictBool = Field(
+        _PROBLEM_DEFAULTS["dimensionless"], description="integrate the dimensionless form (circular orbits only)"
+    )
+    engine: _SOLVER_CHOICES["engine"] = Field(  # type: ignore[valid-type]
+        _SOLVER_DEFAULTS.engine, description="integrator: Taylor (heyoka, compiled) or DOP853 (scipy)"
+    )
+    tolerance: Annotated[
+        float,
+        _Quantity(DIMENSIONLESS, "integrator tolerance", lower=0.0, upper=1e-3, reason="not a usable tolerance"),
+    ] = _SOLVER_DEFAULTS.tolerance
+    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on heyoka's steps in one run (0: none)")] = (
+        _SOLVER_DEFAULTS.max_steps
+    )
+
+    @model_validator(mode="after")
+    def _one_duration(self) -> Self:
+        given = [key for key in ("duration", "duration_orbits") if getattr(self, key) is not None]
+        if len(given) == 2:
+            raise _TableError(given, "give exactly one of duration [s] and duration_orbits [orbits], not both")
+        if not given:
+            forms = "duration [s] or duration_orbits [orbits of the reference orbit]"
+            raise _TableError(("duration",), f"missing; give {forms}")
+        return self
+
+
+#: What ``[release] at`` may be, with the unit of its ``value`` (None: no value).
+RELEASE_CONDITIONS: dict[str, str | None] = {
+    "time": "s",
+    "length": "m",
+    "angle": _ANGLE,
+    "vertical_backswing": None,
+}
+
+
+_RELEASE_MEANINGS = {
+    "time": "time since the start of the run",
+    "length": "deployed length l",
+    "angle": "tether angle phi to the local vertical",
+}
+
+
+class ReleaseTable(_Table):
+    """``[release]``: when the end body is released; an extra end of the last phase.
+
+    ``at = "time"``, ``"length"`` or ``"angle"`` releases it when the time since the start of
+    the run [s], the deployed length l [m] or the tether angle phi [rad] crosses ``value`` (in
+    the ``direction`` given, default any). A time release must fall within the last phase.
+
+    ``at = "vertical_backswing"`` releases it at the crossing of the local vertical on the
+    back-swing: ``phi`` crosses 0 *increasing*. Why increasing (CONVENTIONS.md section 3,
+    docs/return.md section 3): the end body sits at ``-r2 e`` from the centre of mass, so
+    ``phi < 0`` puts it ahead of the vertical, where the Coriolis force puts it during
+    deployment; swinging back from there it crosses the vertical with ``phi_dot > 0``, moving
+    backwards against the orbital motion, and its velocity deficit is then the largest,
+    ``omega r2 (3/2 + sqrt(3) sin phi_max)``. No ``value`` or ``direction`` is given.
+    """
+
+    at: Literal[tuple(RELEASE_CONDITIONS)] = Field(  # type: ignore[valid-type]
+        description="what releases the end body: time [s], length [m], angle [rad] crossing value, or "
+        "vertical_backswing (phi crosses 0 increasing: the end body moves backwards through the vertical)"
+    )
+    value: Any = Field(None, description="the value whose crossing releases the end body, in the unit of at")
+    direction: Literal["any", "increasing", "decreasing"] | None = Field(
+        None, description="which crossings of value count (any, increasing, decreasing; default any)"
+    )
+
+    _end: PhaseEnd | None = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _build_end(self) -> Self:
+        unit = RELEASE_CONDITIONS[self.at]
+        if unit is None:
+            given = [key for key in ("value", "direction") if getattr(self, key) is not None]
+            if given:
+                raise _TableError(given, 'not used with at = "vertical_backswing" (the release is the crossing of '
+                                         "phi = 0 with phi increasing); remove it")
+            self._end = PhaseEnd("angle", 0.0, "increasing")
+            return self
+        if self.value is None:
+            raise _TableError(("value",), f"missing; at = {_toml(self.at)} needs the {_RELEASE_MEANINGS[self.at]} "
+                                          f"[{unit}] whose crossing releases the end body")
+        try:
+            value = to_si(self.value, unit)
+        except UnitError as exc:
+            raise _TableError(("value",), f"{exc.reason} (the {_RELEASE_MEANINGS[self.at]})") from None
+        if self.at in ("time", "length") and not value > 0.0:
+            raise _TableError(("value",), f"must be positive; expected > 0 {unit}")
+        direction = self.direction or "any"
+        if self.at == "time" and direction == "decreasing":
+            raise _TableError(("direction",), 'time only increases; expected "any" or "increasing"')
+        self._end = PhaseEnd(self.at, value, direction)
+        return self
+
+    def build(self) -> PhaseEnd:
+        """The core release condition (a phase end)."""
+        assert self._end is not None
+        return self._end
+
+
+_FLIGHT_DEFAULTS = {"time_limit": 86400.0, "output_step": 1.0}  # s; solver settings of the flight, not physics
+
+
+class CapsuleTable(_Table):
+    """``[capsule]``: the released end body's flight, the orbit plane and the Earth at the epoch.
+
+    The epoch is the start of the run (``t = 0``). ``node`` and ``argument_of_latitude`` place
+    the orbit plane and the system centre of mass in the Earth-centred inertial frame at the
+    epoch, ``greenwich_angle`` the Earth; the flight has point-mass gravity plus J2 (WGS-84,
+    EGM2008 J2) and drag in the rotating atmosphere (``tethersim.mission.flight``).
+    """
+
+    ballistic_coefficient: Annotated[float, _positive(
+        "kg/m^2", "ballistic coefficient m / (C_D A) of the capsule", "a ballistic coefficient must be positive")]
+    nose_radius: Annotated[float, _positive(
+        "m", "nose radius of the Sutton-Graves heating indicator", "a radius must be positive")]
+    parachute_altitude: Annotated[float | None, _positive(
+        "m", "altitude at which the parachute opens (descending); optional", "an altitude must be positive")] = None
+    parachute_ballistic_coefficient: Annotated[float | None, _positive(
+        "kg/m^2", "ballistic coefficient under the parachute", "a ballistic coefficient must be positive")] = None
+    entry_interface_altitude: Annotated[float, _positive(
+        "m", "altitude of the entry interface (120 km is the usual choice for Earth)", "an altitude must be positive")]
+    inclination: Annotated[float, _Quantity(
+        _ANGLE, "inclination of the orbit plane", lower=0.0, lower_inclusive=True, upper=math.pi,
+        reason="an inclination lies between 0 and 180 deg")]
+    node: Annotated[float, _Quantity(_ANGLE, "right ascension of the ascending node at the epoch")]
+    argument_of_latitude: Annotated[float, _Quantity(
+        _ANGLE, "argument of latitude of the system centre of mass at the epoch (the start of the run)")]
+    greenwich_angle: Annotated[float, _Quantity(_ANGLE, "Greenwich sidereal angle at the epoch")]
+    atmosphere: Literal["us76", "exponential"] = Field(
+        description="density model: us76 (U.S. Standard Atmosphere 1976, 0-1000 km) or exponential "
+        "(surface_density, scale_height)")
+    surface_density: Annotated[float | None, _positive(
+        "kg/m^3", "density at the surface of the exponential atmosphere", "a density must be positive")] = None
+    scale_height: Annotated[float | None, _positive(
+        "m", "scale height of the exponential atmosphere", "a scale height must be positive")] = None
+    sensitivity_step: Annotated[float, _positive(
+        "s", "release-time error of the landing sensitivity (releases at t_rel - dt and t_rel + dt)",
+        "a time step must be positive")]
+    time_limit: Annotated[float, _positive(
+        "s", "longest flight (default 1 day)", "a time limit must be positive")] = _FLIGHT_DEFAULTS["time_limit"]
+    output_step: Annotated[float, _positive(
+        "s", "spacing of the flight's samples (default 1 s)", "a step must be positive")] = _FLIGHT_DEFAULTS["output_step"]
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Self:
+        chute = [key for key in ("parachute_altitude", "parachute_ballistic_coefficient") if getattr(self, key) is not None]
+        if len(chute) == 1:
+            (missing,) = {"parachute_altitude", "parachute_ballistic_coefficient"} - set(chute)
+            raise _TableError((missing,), f"missing; with {chute[0]} given, {missing} is needed too")
+        if self.parachute_altitude is not None and self.parachute_altitude >= self.entry_interface_altitude:
+            raise _TableError(("parachute_altitude",), "at or above the entry interface; expected < "
+                                                       f"entry_interface_altitude ({_number(self.entry_interface_altitude)} m)")
+        layer = [key for key in ("surface_density", "scale_height") if getattr(self, key) is not None]
+        missing = [key for key in ("surface_density", "scale_height") if key not in layer]
+        if self.atmosphere == "exponential" and missing:
+            raise _TableError(missing, 'missing; atmosphere = "exponential" needs surface_density [kg/m^3] and '
+                                       "scale_height [m]")
+        if self.atmosphere == "us76" and layer:
+            raise _TableError(layer, 'not used with atmosphere = "us76"; remove it or set atmosphere = "exponential"')
+        if self.output_step > self.time_limit:
+            raise _TableError(("output_step",), f"longer than the flight's time limit; expected <= time_limit "
+                                                f"({_number(self.time_limit)} s)")
+        return self
+
+    def build(self) -> ReturnSettings:
+        """The core settings of the return: the flight (Earth, atmosphere, capsule) and the plane."""
+        if self.atmosphere == "us76":
+            atmosphere = US76
+        else:
+            atmosphere = exponential_atmosphere(self.surface_density, self.scale_height)  # type: ignore[arg-type]
+        chute = None
+        if self.parachute_altitude is not None:
+            chute = Parachute(self.parachute_altitude, self.parachute_ballistic_coefficient)  # type: ignore[arg-type]
+        flight = FlightSettings(EARTH, atmosphere, Capsule(self.ballistic_coefficient, self.nose_radius, chute),
+                                self.entry_interface_altitude, self.time_limit, self.output_step)
+        return ReturnSettings(flight, self.inclination, self.node, self.argument_of_latitude, self.greenwich_angle,
+                              self.sensitivity_step)
+
+
+# Names the core uses in its messages, and the TOML fields they come from.
+_PARAMETER_FIELDS = {
+    "m1_0": "spacecraft.mass",
+    "m2": "end_body.mass",
+    "rho": "tether.linear_density",
+    "Ix": "spacecraft.Ix",
+    "Iy": "spacecraft.Iy",
+    "Iz": "spacecraft.Iz",
+    "Delta": "spacecraft.exit_arm",
+    "mu": "central_body.mu",
+}
+
+
+_PROBLEM_FIELDS = {
+    "formulation": "simulation.formulation",
+    "dimensionless": "simulation.dimensionless",
+    "duration": "simulation.duration",
+    "output_step": "simulation.output_step",
+    "initial length": "initial.length",
+    "initial length rate": "initial.length_rate",
+    "on_slack": "events.on_slack",
+    "on_target": "events.on_target",
+    "minimum_length": "events.minimum_length",
+}
+
+
+#: Tables whose model is chosen by a key (the discriminator): table -> (key, {value: model}).
+_VARIANTS: dict[str, tuple[str, Mapping[str, type[_Table]]]] = {
+    "orbit": ("kind", _ORBIT_TABLES),
+    "tension": ("law", _LAW_TABLES),
+    "after_target": ("law", _LAW_TABLES),
+    "attitude": ("control", _ATTITUDE_TABLES),
+}
+
+
+class ScenarioTables(_Table):
+    """The tables of a scenario file, one field each (values in SI units)."""
+
+    scenario: ScenarioInfo
+    central_body: CentralBodyTable
+    spacecraft: SpacecraftTable
+    end_body: EndBodyTable
+    tether: TetherTable
+    orbit: OrbitTable
+    initial: InitialTable
+    tension: LawTable | None = None
+    phases: list[PhaseTable] | None = None
+    deployer: DeployerTable | None = None
+    attitude: AttitudeTable | None = None
+    accelerometer: AccelerometerTable | None = None
+    events: EventsTable = EventsTable()
+    after_target: LawTable | None = None
+    release: ReleaseTable | None = None
+    capsule: CapsuleTable | None = None
+    simulation: SimulationTable
