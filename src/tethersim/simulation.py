@@ -32,12 +32,13 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeGuard
 
 import xarray as xr
 
 from tethersim.control.tension import CallableTension, TensionLaw
 from tethersim.integrate import run
-from tethersim.integrate.problem import Problem
+from tethersim.integrate.problem import EngineName, Problem
 from tethersim.io.dataset import to_dataset
 from tethersim.io.mission_dataset import add_return
 from tethersim.io.scenario import Scenario
@@ -55,9 +56,9 @@ from tethersim.report.summaries import mission_summary, summary
 __all__ = ["ENGINES", "FALLBACK_ENGINE", "as_scenario", "simulate"]
 
 #: Engine that runs laws the compiled engine cannot (Python callables).
-FALLBACK_ENGINE = "scipy"
+FALLBACK_ENGINE: EngineName = "scipy"
 
-ENGINES = ("heyoka", "scipy")
+ENGINES: tuple[EngineName, ...] = ("heyoka", "scipy")
 
 #: Metadata of every derived output a run adds to its Dataset.
 _DERIVED_METADATA = {**OUTPUT_METADATA, **MICROACCELERATION_METADATA}
@@ -119,6 +120,11 @@ def _as_law(law: TensionLaw | Callable[[float, Sequence[float]], float]) -> Tens
     raise TypeError(f"law = {law!r}: expected a TensionLaw or a callable f(t, state) -> tension [N]")
 
 
+def _is_engine(name: str) -> TypeGuard[EngineName]:
+    """Whether ``name`` is one of :data:`ENGINES`."""
+    return name in ENGINES
+
+
 def _with_engine(problem: Problem, engine: str | None) -> tuple[Problem, str]:
     """The problem on the requested engine, or on scipy if a law is a Python callable.
 
@@ -127,7 +133,7 @@ def _with_engine(problem: Problem, engine: str | None) -> tuple[Problem, str]:
     """
     notes = []
     if engine is not None:
-        if engine not in ENGINES:
+        if not _is_engine(engine):
             raise ValueError(f"engine = {engine!r}: expected one of {', '.join(ENGINES)}")
         if engine != problem.solver.engine:
             notes.append(f"engine {engine!r} requested instead of the scenario's {problem.solver.engine!r}")

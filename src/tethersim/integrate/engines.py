@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.integrate.recording import Constants, constants_function
 from tethersim.integrate.system import DEMAND_EVENTS, PhaseSystem
@@ -200,7 +201,7 @@ class HeyokaEngine:
     _memory: dict[str, Any] = {}
     _keys: dict[tuple, str] = {}
 
-    def __init__(self, tolerance: float, scales: Sequence[float], time_scale: float, max_steps: int = 0) -> None:
+    def __init__(self, tolerance: float, scales: ArrayLike, time_scale: float, max_steps: int = 0) -> None:
         self.tolerance = tolerance
         self.scales = np.asarray(scales, dtype=float)
         self.time_scale = float(time_scale)
@@ -277,7 +278,7 @@ class HeyokaEngine:
                                 pars=[1.0] * (n_raw + constants.n_hoisted), t_events=events, tol=self.tolerance)
         return _Compiled(ta, constants.program(), n_raw, tuple(spec.name for spec in specs))
 
-    def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
+    def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: ArrayLike, t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
                   scaled_grid: Iterable[float] | None = None, max_steps: int | None = None,
                   step_callback: Callable[[float], None] | None = None) -> SegmentResult:
@@ -373,7 +374,7 @@ class ScipyEngine:
     #: The generated functions by system signature (``None``: cannot be generated).
     _generated: dict[tuple, Any] = {}
 
-    def __init__(self, tolerance: float, scales: Sequence[float], max_steps: int = 0) -> None:
+    def __init__(self, tolerance: float, scales: ArrayLike, max_steps: int = 0) -> None:
         self.tolerance = tolerance
         self.scales = np.asarray(scales, dtype=float)
         self.max_steps = max_steps
@@ -434,7 +435,7 @@ class ScipyEngine:
             return derivatives
         return checked_rhs, slow_events, lambda: non_finite_derivative[0]
 
-    def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: Sequence[float], t0: float,
+    def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: ArrayLike, t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
                   tension_function: Callable[[float, Sequence[float]], float] | None = None,
                   step_callback: Callable[[float], None] | None = None) -> SegmentResult:
@@ -467,10 +468,11 @@ class ScipyEngine:
         atol = rtol * self.scales
         t_end = float(grid[-1])
 
-        sol = solve_ivp(rhs, (t0, t_end), np.asarray(y0, dtype=float), method="DOP853", t_eval=grid,
+        start = np.asarray(y0, dtype=float)
+        sol = solve_ivp(rhs, (t0, t_end), start, method="DOP853", t_eval=grid,
                         events=events or None, rtol=rtol, atol=atol)
         # solve_ivp returns empty lists, not arrays, when no grid time was reached.
-        states = np.asarray(sol.y, dtype=float).T if len(sol.t) else np.empty((0, len(y0)))
+        states = np.asarray(sol.y, dtype=float).T if len(sol.t) else np.empty((0, len(start)))
         sol_times = np.asarray(sol.t, dtype=float)
         stop = "end"
         stop_time, stop_state = t_end, (states[-1] if len(states) else np.asarray(y0, dtype=float))
@@ -510,6 +512,8 @@ def _callable_event(system: PhaseSystem, name: str, tension_function: Callable, 
 def _event(function: Callable[[float, Sequence[float]], float], direction: float) -> Callable[[float, Sequence[float]], float]:
     """``function`` marked as a terminal event of ``solve_ivp`` in ``direction`` (the
     functions of :meth:`ScipyEngine.functions` are made for one propagation: marked in place)."""
-    function.terminal = True  # type: ignore[attr-defined]
-    function.direction = direction  # type: ignore[attr-defined]
+    # solve_ivp reads these two attributes of an event function; a plain function declares no
+    # such attributes, hence setattr.
+    setattr(function, "terminal", True)
+    setattr(function, "direction", direction)
     return function

@@ -225,6 +225,10 @@ class Phase:
 DEFAULT_MAX_STEPS = 10_000_000
 
 
+#: The integration engines: heyoka's Taylor integrator (compiled) and scipy's DOP853.
+EngineName = Literal["heyoka", "scipy"]
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Engine and accuracy.
@@ -247,7 +251,7 @@ class SolverSettings:
         reach it. The scipy engine has its own limit (its smallest step).
     """
 
-    engine: Literal["heyoka", "scipy"] = "heyoka"
+    engine: EngineName = "heyoka"
     tolerance: float = 1e-14
     max_steps: int = DEFAULT_MAX_STEPS
 

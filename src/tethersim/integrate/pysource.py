@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from tethersim.integrate.recording import Constants, literal
-from tethersim.integrate.system import DEMAND_EVENTS, PhaseSystem
+from tethersim.integrate.system import DEMAND_EVENTS, EventSpec, PhaseSystem
 
 __all__ = ["PythonSystem", "python_system"]
 
@@ -251,7 +251,7 @@ def python_system(system: PhaseSystem, n_pars: int, callable_law: bool) -> Pytho
         functions.append((name, inputs, lines, returned))
 
     trace("rhs", lambda t, y, u: system.right_hand_side(constants.namespace, t, y, pars, tension_override=u), True)
-    event_names = []
+    event_names: list[str] = []
     for spec in system.events():
         if callable_law and spec.name in DEMAND_EVENTS:
             def demand_event(t: _Value, y: list[_Value], u: _Value | None, event: str = spec.name) -> Any:
@@ -261,8 +261,9 @@ def python_system(system: PhaseSystem, n_pars: int, callable_law: bool) -> Pytho
                 return u - (floor if event == "demand_floor" else ceiling)
             trace(f"event_{len(event_names)}", demand_event, False)
         else:
-            trace(f"event_{len(event_names)}",
-                  lambda t, y, u, spec=spec: spec.function(constants.namespace, t, y, pars), False)
+            def event(t: _Value, y: list[_Value], u: _Value | None, spec: EventSpec = spec) -> Any:
+                return spec.function(constants.namespace, t, y, pars)
+            trace(f"event_{len(event_names)}", event, False)
         event_names.append(spec.name)
 
     source = _build_source(writer, constants, functions, event_names, state_names)

@@ -49,17 +49,38 @@ class _Constant:
     def __bool__(self) -> bool:
         raise TypeError("a runtime parameter has no truth value while the integrator is built")
 
+    # Arithmetic with constants and numbers is recorded: ``self op other``, and ``other op self``
+    # for the reflected methods.
 
-def _operator(op: str, reflected: bool) -> Callable[[_Constant, Any], Any]:
-    """The method of ``_Constant`` for ``self op other`` (``other op self`` if ``reflected``)."""
-    if reflected:
-        return lambda self, other: self.recorder.binary(op, other, self)
-    return lambda self, other: self.recorder.binary(op, self, other)
+    def __add__(self, other: Any) -> Any:
+        return self.recorder.binary("+", self, other)
 
+    def __radd__(self, other: Any) -> Any:
+        return self.recorder.binary("+", other, self)
 
-for _op, _name in (("+", "add"), ("-", "sub"), ("*", "mul"), ("/", "truediv"), ("**", "pow")):
-    setattr(_Constant, f"__{_name}__", _operator(_op, False))
-    setattr(_Constant, f"__r{_name}__", _operator(_op, True))
+    def __sub__(self, other: Any) -> Any:
+        return self.recorder.binary("-", self, other)
+
+    def __rsub__(self, other: Any) -> Any:
+        return self.recorder.binary("-", other, self)
+
+    def __mul__(self, other: Any) -> Any:
+        return self.recorder.binary("*", self, other)
+
+    def __rmul__(self, other: Any) -> Any:
+        return self.recorder.binary("*", other, self)
+
+    def __truediv__(self, other: Any) -> Any:
+        return self.recorder.binary("/", self, other)
+
+    def __rtruediv__(self, other: Any) -> Any:
+        return self.recorder.binary("/", other, self)
+
+    def __pow__(self, other: Any) -> Any:
+        return self.recorder.binary("**", self, other)
+
+    def __rpow__(self, other: Any) -> Any:
+        return self.recorder.binary("**", other, self)
 
 
 #: Functions of the namespace that are recorded when all their arguments are constants.
@@ -306,10 +327,38 @@ class Scaled:
     def __bool__(self) -> bool:
         raise TypeError("a series has no truth value while the integrator is built")
 
+    # Arithmetic with series, constants and numbers is recorded: ``self op other``, and
+    # ``other op self`` for the reflected methods.
 
-for _op, _name in (("+", "add"), ("-", "sub"), ("*", "mul"), ("/", "truediv"), ("**", "pow")):
-    setattr(Scaled, f"__{_name}__", _operator(_op, False))
-    setattr(Scaled, f"__r{_name}__", _operator(_op, True))
+    def __add__(self, other: Any) -> Any:
+        return self.recorder.binary("+", self, other)
+
+    def __radd__(self, other: Any) -> Any:
+        return self.recorder.binary("+", other, self)
+
+    def __sub__(self, other: Any) -> Any:
+        return self.recorder.binary("-", self, other)
+
+    def __rsub__(self, other: Any) -> Any:
+        return self.recorder.binary("-", other, self)
+
+    def __mul__(self, other: Any) -> Any:
+        return self.recorder.binary("*", self, other)
+
+    def __rmul__(self, other: Any) -> Any:
+        return self.recorder.binary("*", other, self)
+
+    def __truediv__(self, other: Any) -> Any:
+        return self.recorder.binary("/", self, other)
+
+    def __rtruediv__(self, other: Any) -> Any:
+        return self.recorder.binary("/", other, self)
+
+    def __pow__(self, other: Any) -> Any:
+        return self.recorder.binary("**", self, other)
+
+    def __rpow__(self, other: Any) -> Any:
+        return self.recorder.binary("**", other, self)
 
 
 def _is_constant_like(value: Any) -> bool:

@@ -21,7 +21,7 @@ from tethersim.control.deployer import momentum_flux
 from tethersim.control.tension import CallableTension
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
 from tethersim.integrate.nominal import resolve_nominal_programmes
-from tethersim.integrate.problem import Event, Phase, Problem, ProblemError, RunStatus, Trajectory
+from tethersim.integrate.problem import CircularOrbit, Event, Phase, Problem, ProblemError, RunStatus, Trajectory
 from tethersim.integrate.system import DOMAIN_LIMITS, Modes, PhaseSystem, Scaling, integrated_variables
 from tethersim.model._layouts import ELLIPTIC_STATE, STATES
 
@@ -37,8 +37,11 @@ def _form(problem: Problem) -> str:
 def _scaling(problem: Problem, form: str) -> Scaling:
     if form != "dimensionless":
         return Scaling()
-    omega = problem.orbit.rate(problem.params.mu)
-    L = problem.orbit.radius  # type: ignore[union-attr]
+    orbit = problem.orbit
+    if not isinstance(orbit, CircularOrbit):  # Problem checks it; the length unit is the radius
+        raise ProblemError("the dimensionless form needs a circular orbit")
+    omega = orbit.rate(problem.params.mu)
+    L = orbit.radius
     m = problem.params.total_mass
     return Scaling(time=1.0 / omega, length=L, tension=m * omega**2 * L, work=m * omega**2 * L**2)
 
@@ -49,7 +52,7 @@ def _orbit_state(problem: Problem) -> tuple[float, ...]:
     names = ELLIPTIC_STATE.part("orbit").names
     if o.kind == "elliptic":
         return tuple(getattr(o, name) for name in names)
-    circular = {"r": o.radius, "r_dot": 0.0, "theta": 0.0, "theta_dot": o.rate(problem.params.mu)}  # type: ignore[union-attr]
+    circular = {"r": o.radius, "r_dot": 0.0, "theta": 0.0, "theta_dot": o.rate(problem.params.mu)}
     return tuple(circular[name] for name in names)
 
 
@@ -479,6 +482,8 @@ class _Driver:
             if isinstance(configs[k].phase.law, CallableTension):
                 config = configs[k]
                 function = self.tension_function(system, config.phase, config.pars)
+                if function is None:  # a callable law always has one
+                    raise ProblemError(f"the law {config.phase.law.name!r} gives no tension function")
                 demand = np.array([function(tt, yy) for tt, yy in zip(t_int[rows], y_int[rows])])
                 value = {"law": 1.0}.get(config.modes.tension, 0.0) * demand
                 if system.has_deployer and config.modes.tension in ("floor", "ceiling"):
@@ -560,7 +565,7 @@ def _per_sample(pars: list[list[float]], counts: list[int]) -> list:
         return first
     varies = sorted({i for other in pars[1:] if other != first
                      for i, (a, b) in enumerate(zip(first, other)) if not a == b})
-    out = list(first)
+    out: list[float | np.ndarray] = list(first)
     for i in varies:
         out[i] = np.repeat(np.array([p[i] for p in pars], dtype=float), counts)
     return out

@@ -257,7 +257,7 @@ class PhaseSystem:
         self.attitude_type = attitude_type
         self.equations = equations if equations is not None else model_equations(formulation, form)
         self._torque_accelerations = getattr(gen, f"{formulation}_{form}_torque_accelerations")
-        self.state = self.equations.state
+        self.state = self.equations.layout("state")
         self.model = model if model is not None else MODEL_PARAMETERS[form]
         self.variables = integrated_variables(form, attitude_type is not None)
         self.n_base = len(self.state)
@@ -272,7 +272,7 @@ class PhaseSystem:
         self.parameters = Layout.concatenate(blocks)
         # The offset table: every runtime parameter by name, resolved once.
         at = self._at = self.parameters.indices
-        self._model_at = [at[f"model.{name}"] for name in self.equations.parameters.names]
+        self._model_at = [at[f"model.{name}"] for name in self.equations.layout("parameters").names]
         # The generated torque accelerations take the generated model block of the form.
         self._torque_at = [at[f"model.{name}"] for name in MODEL_PARAMETERS[form].names]
         self._law = self.parameters.slice("law")
@@ -288,7 +288,7 @@ class PhaseSystem:
         # The state by quantity (lam is l in the dimensionless form) and the derivative of each
         # component: the next component for a coordinate, an acceleration for a rate.
         self._y = {q: i for i, q in enumerate(self.state.quantities)}
-        outputs = self.equations.outputs
+        outputs = self.equations.layout("outputs")
         self._derivatives = [(True, outputs.quantity_index(f"{q.removesuffix('_dot')}_ddot")) if q.endswith("_dot")
                              else (False, self.state.quantity_index(f"{q}_dot")) for q in self.state.quantities]
         self._l_ddot = outputs.quantity_index("l_ddot")
@@ -357,18 +357,18 @@ class PhaseSystem:
         """The parameters of the equations, picked by name from the runtime parameters."""
         return [pars[i] for i in self._model_at]
 
-    def _context(self, t: Any, state: Sequence[Any], pars: Sequence[Any]) -> LawContext:
+    def _context(self, t: Any, state: Sequence[Any] | np.ndarray, pars: Sequence[Any]) -> LawContext:
         y, at = self._y, self._at
         l, l_dot = state[y["l"]], state[y["l_dot"]]
         m_star = self._reduced_mass(l, *(pars[i] for i in self._reduced_mass_at))
         return LawContext(t=t, l=l, l_dot=l_dot, m_star=m_star, omega=pars[at["fixed.omega_ref"]],
                           phi=state[y["phi"]], phi_dot=state[y["phi_dot"]], phase_time=t - pars[at["fixed.phase_start"]])
 
-    def _flux(self, state: Sequence[Any], pars: Sequence[Any]) -> Any:
+    def _flux(self, state: Sequence[Any] | np.ndarray, pars: Sequence[Any]) -> Any:
         """``rho l_dot^2 / 2`` in integration units (exit minus Lagrangian tension)."""
         return momentum_flux(pars[self._rho], state[self._y["l_dot"]])
 
-    def _law_output(self, ns: Any, t: Any, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
+    def _law_output(self, ns: Any, t: Any, state: Sequence[Any] | np.ndarray, pars: Sequence[Any]) -> tuple[Any, Any]:
         """``(demand, programmed l_ddot or None)``: the Lagrangian tension the law asks for."""
         value = self.law_type.expression(ns, self._context(t, state, pars), list(pars[self._law]))
         if self.law_type.kind == "length":
@@ -378,7 +378,7 @@ class PhaseSystem:
             return value, None  # evaluated on numbers: a Lagrangian law has no flux term to subtract
         return value - exit_weight * self._flux(state, pars), None
 
-    def limits(self, state: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any]:
+    def limits(self, state: Sequence[Any] | np.ndarray, pars: Sequence[Any]) -> tuple[Any, Any]:
         """The deployer's floor and ceiling as Lagrangian tensions (integration units)."""
         at = self._at
         l_dot = state[self._y["l_dot"]]
@@ -386,7 +386,7 @@ class PhaseSystem:
         floor = pars[at["deployer.floor_tension"]] + pars[at["deployer.floor_rate_coefficient"]] * l_dot * l_dot - flux
         return floor, floor + pars[at["deployer.maximum_braking"]]
 
-    def demand(self, ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
+    def demand(self, ns: Any, t: Any, y: Sequence[Any] | np.ndarray, pars: Sequence[Any]) -> Any:
         """The Lagrangian tension the law asks for, before any limit (integration units)."""
         return self._law_output(ns, t, y[: self.n_base], pars)[0]
 
@@ -533,17 +533,20 @@ class PhaseSystem:
         for i, (quantity, direction) in enumerate(self.ends):
             k = at[f"ends.end_{i}"]
             if quantity == "duration":
-                def g(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], k: int = k) -> Any:
+                def elapsed(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], k: int = k) -> Any:
                     return t - pars[phase_start] - pars[k]
-                specs.append(EventSpec(f"end_{i}", g, "increasing"))
+                specs.append(EventSpec(f"end_{i}", elapsed, "increasing"))
             else:
                 value_of = quantity_of[quantity]
 
-                def g(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], k: int = k, value_of: Callable = value_of) -> Any:
+                def crossing(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], k: int = k,
+                             value_of: Callable[..., Any] = value_of) -> Any:
                     return value_of(t, y) - pars[k]
-                specs.append(EventSpec(f"end_{i}", g, direction))
+                specs.append(EventSpec(f"end_{i}", crossing, direction))
         for i, name in enumerate(DOMAIN_LIMITS):
-            specs.append(EventSpec(name, lambda ns, t, y, pars, i=i: self.domain_limits(y, pars)[i], "decreasing"))
+            def domain_limit(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], i: int = i) -> Any:
+                return self.domain_limits(y, pars)[i]
+            specs.append(EventSpec(name, domain_limit, "decreasing"))
         return specs
 
     def domain_limits(self, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
@@ -588,7 +591,7 @@ class PhaseSystem:
         if self.state == ELLIPTIC_STATE:
             return t_si, ys[:, variables.slice("state")], *quadratures  # a view: the SI state as integrated
         full = np.empty((n, len(ELLIPTIC_STATE)))
-        given = {"r": orbit_radius, "r_dot": 0.0, "theta": omega * t_si, "theta_dot": omega}  # the circular orbit
+        given: dict[str, float | np.ndarray] = {"r": orbit_radius, "r_dot": 0.0, "theta": omega * t_si, "theta_dot": omega}  # the circular orbit
         for name in ELLIPTIC_STATE.names:
             if name in given:
                 full[:, ELLIPTIC_STATE.index(name)] = given[name]

@@ -126,7 +126,8 @@ def udunits(unit: str) -> str:
 
 def _unit_suffix(unit: str) -> str:
     """Unit as a part of an attribute name: ``"kg m-1"`` -> ``"kg_per_m"``."""
-    numerator, denominator = [], []
+    numerator: list[str] = []
+    denominator: list[str] = []
     factors = udunits(unit)
     for factor in ([] if factors == "1" else factors.split()):
         match = re.match(r"^([A-Za-z]+)(-?\d+)?$", factor)

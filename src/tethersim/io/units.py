@@ -27,6 +27,7 @@ import functools
 import math
 import re
 import tokenize
+from typing import cast
 
 import pint
 
@@ -172,7 +173,8 @@ def _convert_text(text: str, unit: str) -> float:
 def _angle_power(unit: pint.Unit) -> int:
     """Power of the radian in ``unit`` once reduced to root units (deg/s -> 1, Hz -> 0)."""
     _, root = registry().get_root_units(unit)
-    return int(dict(registry().Quantity(1.0, root).unit_items()).get("radian", 0))
+    # pint types an exponent as any Number (complex too); those of a unit are real.
+    return int(cast(float, dict(registry().Quantity(1.0, root).unit_items()).get("radian", 0)))
 
 
 def _example(unit: str) -> str:

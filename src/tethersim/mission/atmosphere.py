@@ -36,9 +36,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.mission.errors import CapsuleError, require_positive
 
@@ -158,7 +158,7 @@ class PiecewiseExponentialAtmosphere:
         A label for results and messages.
     """
 
-    def __init__(self, altitudes: Sequence[float], densities: Sequence[float], name: str) -> None:
+    def __init__(self, altitudes: ArrayLike, densities: ArrayLike, name: str) -> None:
         h = np.asarray(altitudes, dtype=float)
         rho = np.asarray(densities, dtype=float)
         if h.ndim != 1 or h.shape != rho.shape or h.size < 2:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.mission.errors import CapsuleError, require_finite, require_non_negative, require_positive
 
@@ -96,7 +97,7 @@ def earth_fixed(position: np.ndarray, angle: float) -> np.ndarray:
     return np.stack([c * p[..., 0] + s * p[..., 1], -s * p[..., 0] + c * p[..., 1], p[..., 2]], axis=-1)
 
 
-def geodetic_coordinates(position_fixed: Sequence[float], body: FlightBody) -> tuple[float, float, float]:
+def geodetic_coordinates(position_fixed: Sequence[float] | np.ndarray, body: FlightBody) -> tuple[float, float, float]:
     """Geodetic latitude [rad], longitude [rad] and ellipsoidal height [m] of an Earth-fixed position [m].
 
     Fixed-point iteration on the latitude (Bowring's form of the height), converged to
@@ -121,7 +122,7 @@ def geodetic_coordinates(position_fixed: Sequence[float], body: FlightBody) -> t
     return latitude, longitude, height
 
 
-def geodetic_altitude(position: Sequence[float], body: FlightBody) -> float:
+def geodetic_altitude(position: Sequence[float] | np.ndarray, body: FlightBody) -> float:
     """Geodetic altitude [m]: the height above the reference ellipsoid, along its normal, of a
     position [m] from the body's centre.
 
@@ -130,7 +131,7 @@ def geodetic_altitude(position: Sequence[float], body: FlightBody) -> float:
     return geodetic_coordinates(position, body)[2]
 
 
-def great_circle_distance(a: Sequence[float], b: Sequence[float], radius: float) -> float:
+def great_circle_distance(a: ArrayLike, b: ArrayLike, radius: float) -> float:
     """Distance [m] along a great circle of a sphere of ``radius`` [m] between the directions of ``a`` and ``b``."""
     u, v = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     angle = math.atan2(float(np.linalg.norm(np.cross(u, v))), float(u @ v))
@@ -158,7 +159,7 @@ class GroundPoint:
     position_fixed: np.ndarray
 
 
-def ground_point(position: Sequence[float], time_since_epoch: float, greenwich_angle_at_epoch: float,
+def ground_point(position: ArrayLike, time_since_epoch: float, greenwich_angle_at_epoch: float,
                  body: FlightBody) -> GroundPoint:
     """The point under an inertial ``position`` [m] at ``time_since_epoch`` [s]."""
     fixed = earth_fixed(np.asarray(position, dtype=float), greenwich_angle(greenwich_angle_at_epoch, time_since_epoch,

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.mission.earth import GroundPoint, geodetic_altitude, great_circle_distance, ground_point
 from tethersim.mission.errors import CapsuleError, require_finite, require_positive
@@ -206,7 +207,7 @@ def mission_outputs(flight: Flight, release_time: float, greenwich_angle_at_epoc
     h = flight.altitude
     deceleration = flight.drag_acceleration
     speed = np.linalg.norm(relative_velocity(flight.position, flight.velocity, body), axis=-1)
-    heat = sutton_graves_heat_flux(settings.atmosphere.density(h), speed, settings.capsule.nose_radius)
+    heat = np.asarray(sutton_graves_heat_flux(settings.atmosphere.density(h), speed, settings.capsule.nose_radius))
     opening = flight.events_of("parachute")
     ballistic = flight.time < opening[0].time if opening else np.ones(flight.time.size, dtype=bool)
     ballistic[0] = True
@@ -279,7 +280,7 @@ class LandingSensitivity:
 
 
 def landing_sensitivity_from_states(settings: FlightSettings,
-                                    releases: Sequence[tuple[float, Sequence[float], Sequence[float]]],
+                                    releases: Sequence[tuple[float, ArrayLike, ArrayLike]],
                                     greenwich_angle_at_epoch: float) -> LandingSensitivity:
     """Finite-difference sensitivity of the landing point from two or three release states.
 
@@ -324,7 +325,7 @@ def landing_sensitivity_from_states(settings: FlightSettings,
 
 
 def landing_sensitivity(settings: FlightSettings,
-                        release_state_at: Callable[[float], tuple[Sequence[float], Sequence[float]]],
+                        release_state_at: Callable[[float], tuple[ArrayLike, ArrayLike]],
                         release_time: float, time_step: float, greenwich_angle_at_epoch: float) -> LandingSensitivity:
     """Central-difference sensitivity of the landing point to the release time.
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["CapsuleError", "require_finite", "require_non_negative", "require_positive", "require_vector3"]
 
@@ -17,8 +18,11 @@ class CapsuleError(ValueError):
 def require_finite(name: str, value: object, unit: str) -> float:
     """``value`` as a float; raises :class:`CapsuleError` naming ``name`` and ``unit`` if it is not a finite real."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
+        # numpy scalars, and whatever else float() takes: it raises the errors caught here for
+        # the rest, which is why the value is passed on untyped.
+        convertible: Any = value
         try:
-            number = float(value)  # numpy scalars
+            number = float(convertible)
         except (TypeError, ValueError):
             raise CapsuleError(f"{name} = {value!r} {unit}: expected a real number") from None
     else:
@@ -44,7 +48,7 @@ def require_non_negative(name: str, value: object, unit: str) -> float:
     return number
 
 
-def require_vector3(name: str, value: Sequence[float], unit: str) -> np.ndarray:
+def require_vector3(name: str, value: ArrayLike, unit: str) -> np.ndarray:
     """``value`` as a float array of shape (3,), checked finite."""
     vector = np.asarray(value, dtype=float)
     if vector.shape != (3,):

@@ -35,9 +35,10 @@ import enum
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.mission.atmosphere import PiecewiseExponentialAtmosphere
 from tethersim.mission.earth import FlightBody
@@ -360,7 +361,7 @@ def _integrator(tolerance: float) -> tuple[Any, list[_Recorder]]:
     return ta, recorders
 
 
-def propagate_flight(settings: FlightSettings, position: Sequence[float], velocity: Sequence[float]) -> Flight:
+def propagate_flight(settings: FlightSettings, position: ArrayLike, velocity: ArrayLike) -> Flight:
     """Propagate the capsule from its release state to the ground (or another end).
 
     Parameters

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.mission.errors import CapsuleError, require_finite, require_positive, require_vector3
 
@@ -169,7 +169,7 @@ def circular_speed(mu: float, radius: float) -> float:
     return math.sqrt(mu / radius)
 
 
-def orbital_elements(position: Sequence[float], velocity: Sequence[float], mu: float) -> Elements:
+def orbital_elements(position: ArrayLike, velocity: ArrayLike, mu: float) -> Elements:
     """Classical elements of the osculating orbit of a Cartesian state.
 
     Parameters

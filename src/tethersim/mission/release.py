@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from tethersim.mission.errors import CapsuleError, require_finite, require_positive
 from tethersim.mission.orbit import Elements, circular_speed, orbital_elements
@@ -66,7 +67,7 @@ STATE_UNITS = tuple(readable(unit) for unit in ELLIPTIC_STATE.units)  # "m/s" in
 _COMPLEX_STEP = 1e-20  # s
 
 
-def _checked_state(state: Sequence[float], params: Parameters) -> tuple[float, ...]:
+def _checked_state(state: Sequence[float] | np.ndarray, params: Parameters) -> tuple[float, ...]:
     if not isinstance(params, Parameters):
         raise CapsuleError(f"params = {params!r}: expected tethersim.model.parameters.Parameters")
     values = list(state)
@@ -80,7 +81,7 @@ def _checked_state(state: Sequence[float], params: Parameters) -> tuple[float, .
     return checked
 
 
-def orbital_frame_states(state: Sequence[float], params: Parameters) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def orbital_frame_states(state: Sequence[float] | np.ndarray, params: Parameters) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Positions [m] and their rates [m/s] relative to C, in orbital-frame components.
 
     The rate is the time derivative of the orbital-frame components (the velocity seen in
@@ -100,7 +101,7 @@ def orbital_frame_states(state: Sequence[float], params: Parameters) -> dict[str
     """
     s = _checked_state(state, params)
     h = _COMPLEX_STEP
-    perturbed = list(s)
+    perturbed: list[complex] = list(s)
     perturbed[4] = complex(s[4], h * s[5])  # l + i h l_dot
     perturbed[6] = complex(s[6], h * s[7])  # phi + i h phi_dot
     values = positions_orbital(perturbed, params, np)
@@ -120,7 +121,7 @@ def orbital_frame_states(state: Sequence[float], params: Parameters) -> dict[str
     return out
 
 
-def planar_inertial_states(state: Sequence[float], params: Parameters) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def planar_inertial_states(state: Sequence[float] | np.ndarray, params: Parameters) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Inertial positions [m] and velocities [m/s] in the orbit plane.
 
     Axes: ``X`` along the direction ``theta = 0``, ``Y`` 90 degrees ahead in the direction
@@ -189,7 +190,7 @@ class OrbitPlane:
         cu, su = math.cos(self.reference_latitude), math.sin(self.reference_latitude)
         return np.column_stack([cu * node + su * ahead, -su * node + cu * ahead])
 
-    def to_inertial(self, planar_position: Sequence[float], planar_velocity: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    def to_inertial(self, planar_position: ArrayLike, planar_velocity: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Inertial position [m] and velocity [m/s] of an in-plane state."""
         m = self.rotation()
         return m @ np.asarray(planar_position, dtype=float), m @ np.asarray(planar_velocity, dtype=float)
@@ -273,7 +274,7 @@ class ReleaseState:
         return orbital_elements(self.spacecraft_position, self.spacecraft_velocity, self.mu)
 
 
-def release_state(state: Sequence[float], params: Parameters, plane: OrbitPlane) -> ReleaseState:
+def release_state(state: Sequence[float] | np.ndarray, params: Parameters, plane: OrbitPlane) -> ReleaseState:
     """Inertial states of the end body, the spacecraft and the rest at the instant of release.
 
     Parameters

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -93,6 +93,16 @@ class Equations:
                 if getattr(self, name) is None:
                     object.__setattr__(self, name, layout)
 
+    def layout(self, which: Literal["state", "parameters", "outputs"]) -> Layout:
+        """The layout ``which`` (``state``, ``parameters`` or ``outputs``): the one given, else the form's.
+
+        Raises :class:`ValueError` if none was given and the form has no default.
+        """
+        layout: Layout | None = getattr(self, which)
+        if layout is None:
+            raise ValueError(f"equations of form {self.form!r}: no {which} layout given and none by default")
+        return layout
+
 
 def equations(formulation: str, form: str) -> Equations:
     """The equations of ``formulation`` (paper, corrected, coupled) in ``form`` (elliptic, circular, dimensionless)."""
@@ -140,7 +150,7 @@ def accelerations(formulation: str, state: Sequence[float], params: Parameters, 
         raise ValueError(f"state has {len(state)} components: expected {len(ELLIPTIC_STATE)} "
                          f"({', '.join(ELLIPTIC_STATE.names)})")
     eq = equations(formulation, "elliptic")
-    return tuple(float(a) for a in eq.accelerations(list(state), params.block(eq.parameters), tension, math))
+    return tuple(float(a) for a in eq.accelerations(list(state), params.block(eq.layout("parameters")), tension, math))
 
 
 def circular_accelerations(formulation: str, state: Sequence[float], params: Parameters, radius: float,
@@ -150,9 +160,10 @@ def circular_accelerations(formulation: str, state: Sequence[float], params: Par
     ``state`` is ``[l, l_dot, phi, phi_dot, alpha, alpha_dot]`` in SI units, ``tension`` in N.
     """
     eq = equations(formulation, "circular")
-    if len(state) != len(eq.state):
-        raise ValueError(f"state has {len(state)} components: expected {len(eq.state)} ({', '.join(eq.state.names)})")
-    circular = params.block(eq.parameters, {"omega": math.sqrt(params.mu / radius**3)})
+    expected = eq.layout("state")
+    if len(state) != len(expected):
+        raise ValueError(f"state has {len(state)} components: expected {len(expected)} ({', '.join(expected.names)})")
+    circular = params.block(eq.layout("parameters"), {"omega": math.sqrt(params.mu / radius**3)})
     return tuple(float(a) for a in eq.accelerations(list(state), circular, tension, math))
 
 

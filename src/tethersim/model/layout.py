@@ -18,7 +18,7 @@ import dataclasses
 import functools
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from tethersim.model.dimensions import UnitSpellingError, canonical
 
@@ -194,7 +194,9 @@ def quantity(unit: str, **kwargs: Any) -> Any:
 def _checked_unit(owner: str, name: str, unit: object) -> str:
     """``unit`` if it is canonical UDUNITS, else :class:`UnitSpellingError` naming ``owner.name``."""
     try:
-        spelled = canonical(unit)  # type: ignore[arg-type]
+        if not isinstance(unit, str):  # the message canonical() gives, for any declared object
+            raise UnitSpellingError(f"unit {unit!r}: expected a string")
+        spelled = canonical(unit)
     except UnitSpellingError as exc:
         raise UnitSpellingError(f"{owner}.{name}: {exc}") from None
     if spelled != unit:
@@ -236,9 +238,16 @@ def field_layout(cls: type) -> Layout:
     return Layout(tuple(f.name for f in chosen), units)
 
 
+class _LaidOut(Protocol):
+    """A class with a :meth:`layout` (a law, a controller, the deployer)."""
+
+    @classmethod
+    def layout(cls) -> Layout: ...
+
+
 class LayoutUnits:
     """A class attribute ``units``: the units of the class's :meth:`layout`, in field order
     (for code that reads a law's or a controller's units beside its ``parameter_names()``)."""
 
-    def __get__(self, instance: object, owner: type) -> tuple[str, ...]:
-        return owner.layout().units  # type: ignore[attr-defined]
+    def __get__(self, instance: object, owner: type[_LaidOut]) -> tuple[str, ...]:
+        return owner.layout().units

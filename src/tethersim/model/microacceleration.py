@@ -116,11 +116,11 @@ def trajectory_accelerations(state: np.ndarray, params: Parameters, tension: np.
     elif orbit_kind == "circular":
         eq = equations(formulation, "circular")
         column = dict(zip(ELLIPTIC_STATE.names, columns))
-        circular_state = [column[name] for name in eq.state]
-        circular_params = params.block(eq.parameters, {"omega": np.sqrt(params.mu / column["r"] ** 3)})
+        circular_state = [column[name] for name in eq.layout("state")]
+        circular_params = params.block(eq.layout("parameters"), {"omega": np.sqrt(params.mu / column["r"] ** 3)})
         # The orbit's accelerations are zero on a circular orbit; the others by name.
-        circular = dict(zip(eq.outputs.names, eq.accelerations(circular_state, circular_params, tension, np)))
-        torque_part = dict(zip(eq.outputs.names, getattr(gen, f"{formulation}_circular_torque_accelerations")(
+        circular = dict(zip(eq.layout("outputs").names, eq.accelerations(circular_state, circular_params, tension, np)))
+        torque_part = dict(zip(eq.layout("outputs").names, getattr(gen, f"{formulation}_circular_torque_accelerations")(
             circular_state, circular_params, torque, np)))
         acc = tuple(circular.get(name, 0.0) for name in ELLIPTIC_ACCELERATIONS)
         extra = tuple(torque_part.get(name, 0.0) for name in ELLIPTIC_ACCELERATIONS)

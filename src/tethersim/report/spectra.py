@@ -185,7 +185,7 @@ FLATTOP_COEFFICIENTS = (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.0069
 def flattop_window(n: int) -> np.ndarray:
     """The periodic (DFT-even) flat-top window of ``n`` points [1], as scipy.signal's ``get_window("flattop", n)``."""
     x = np.linspace(-np.pi, np.pi, n + 1)[:n]
-    return sum(a * np.cos(k * x) for k, a in enumerate(FLATTOP_COEFFICIENTS))
+    return sum((a * np.cos(k * x) for k, a in enumerate(FLATTOP_COEFFICIENTS)), np.zeros(n))
 
 
 def _flattop_periodogram(samples: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
