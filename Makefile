@@ -25,6 +25,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m tethersim.symbolic.codegen --check
 	$(BIN)/lint-imports
+	# mypy (configured in pyproject.toml) is clean outside the law registry and law tables
+	# being rewritten (control/, io/scenario/tables.py law tables, io/dataset.py
+	# _law_description); uncomment once those are typed:
+	# $(BIN)/mypy
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 ## Regenerate src/tethersim/model/_generated.py from the Lagrangian.

@@ -220,7 +220,8 @@ def dop853_script(problem: Any, rtol: float, system: PlainSystem | None = None) 
     def slack(t: float, y: np.ndarray, taut: bool) -> float:
         return demand(t, y)
 
-    slack.terminal = True  # type: ignore[attr-defined]
+    # solve_ivp reads these attributes of an event function; a plain function declares none.
+    setattr(slack, "terminal", True)
     grid = output_grid(problem)
     atol = rtol * np.array(system.scale)
     t, y = 0.0, np.array(system.y0)
@@ -228,7 +229,7 @@ def dop853_script(problem: Any, rtol: float, system: PlainSystem | None = None) 
     times, states, n_rhs = [], [], 0
     while True:
         # Taut: stop where the demand falls through zero; slack: where it rises through zero.
-        slack.direction = -1.0 if taut else 1.0  # type: ignore[attr-defined]
+        setattr(slack, "direction", -1.0 if taut else 1.0)
         sol = solve_ivp(rhs, (t, problem.duration), y, method="DOP853", t_eval=grid[grid > t], events=slack,
                         args=(taut,), rtol=rtol, atol=atol)
         times.append(sol.t)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -75,7 +76,8 @@ def test_an_unknown_engine_or_law_is_refused():
     with pytest.raises(ValueError, match="engine"):
         simulate(station_problem(), engine="euler")
     with pytest.raises(TypeError, match="law"):
-        simulate(station_problem(), law=3.0)  # type: ignore[arg-type]
+        not_a_law: Any = 3.0  # deliberately of the wrong type
+        simulate(station_problem(), law=not_a_law)
 
 
 def test_simulate_a_scenario_file(tmp_path: Path):

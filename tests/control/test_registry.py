@@ -204,8 +204,10 @@ def test_a_law_without_an_example_fails_saying_what_to_add() -> None:
 
 
 def test_a_law_whose_inherited_example_cannot_build_it_fails_saying_what_to_add() -> None:
+    registered: Any = LAW_TYPES["constant"]  # a class from the registry: no static type to derive from
+
     @dataclasses.dataclass(frozen=True)
-    class Variant(LAW_TYPES["constant"]):  # type: ignore[misc, valid-type]
+    class Variant(registered):
         extra: float = quantity("1")
         name = "variant"
 

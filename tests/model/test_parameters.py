@@ -14,7 +14,7 @@ VALID = dict(m1_0=6000.0, m2=20.0, rho=2e-4, Ix=3000.0, Iy=12000.0, Iz=12000.0, 
 
 def test_parameters_are_immutable() -> None:
     with pytest.raises(dataclasses.FrozenInstanceError):
-        Parameters(**VALID).m2 = 1.0  # type: ignore[misc]
+        setattr(Parameters(**VALID), "m2", 1.0)  # an assignment to a field, which the type checker refuses
 
 
 @pytest.mark.parametrize("missing", sorted(VALID))

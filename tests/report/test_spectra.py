@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -80,11 +81,11 @@ def test_peak_searches_only_the_band() -> None:
 
 # --- non-uniform sampling -------------------------------------------------------------------
 
-def with_events(time: np.ndarray, values_of: object) -> tuple[np.ndarray, np.ndarray]:
+def with_events(time: np.ndarray, values_of: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """A result's samples: the grid plus an event between two grid points and one repeated on a grid point."""
     extra = np.array([time[500] + 0.37 * STEP, time[1200]])  # s
     t = np.sort(np.concatenate([time, extra]), kind="stable")
-    return t, values_of(t)  # type: ignore[operator]
+    return t, values_of(t)
 
 
 def test_uneven_samples_are_rejected_by_default() -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -225,6 +225,15 @@ class Phase:
 DEFAULT_MAX_STEPS = 10_000_000
 
 
+@runtime_checkable
+class LengthProgramme(Protocol):
+    """A law of ``kind == "length"``: it implies the deployment rate it starts with."""
+
+    def initial_rate(self, l0: float, omega: float) -> float:
+        """The deployment rate [m/s] at length ``l0`` [m], orbital rate ``omega`` [rad/s]."""
+        ...
+
+
 #: The integration engines: heyoka's Taylor integrator (compiled) and scipy's DOP853.
 EngineName = Literal["heyoka", "scipy"]
 
@@ -369,7 +378,9 @@ class Problem:
                 )
         first = self.first_law
         if first.kind == "length":
-            needed = first.initial_rate(self.initial.l, self.reference_rate())  # type: ignore[attr-defined]
+            if not isinstance(first, LengthProgramme):
+                raise ProblemError(f"the length programme {first.name!r} does not give its initial rate")
+            needed = first.initial_rate(self.initial.l, self.reference_rate())
             if not math.isclose(self.initial.l_dot, needed, rel_tol=1e-12, abs_tol=1e-12):
                 raise ProblemError(
                     f"initial length rate = {self.initial.l_dot!r} m/s: the {first.name!r} programme "

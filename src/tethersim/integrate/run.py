@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tethersim.control.attitude import PDAttitudeControl
+from tethersim.control.attitude import PDAttitudeControl, ThrusterAttitudeControl
 from tethersim.control.deployer import momentum_flux
 from tethersim.control.tension import CallableTension
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
@@ -226,9 +226,11 @@ class _Driver:
             else:
                 self.modes.w_linear, self.modes.saturated_torque = 1.0, 0.0
             self.modes.torque_sign = 1.0 if command >= 0.0 else -1.0
+        elif isinstance(attitude, ThrusterAttitudeControl):
+            s = attitude.switching(beta, beta_dot, attitude.values())
+            self.modes.firing = -math.copysign(1.0, s) if abs(s) >= attitude.on_angle else 0.0
         else:
-            s = attitude.switching(beta, beta_dot, attitude.values())  # type: ignore[attr-defined]
-            self.modes.firing = -math.copysign(1.0, s) if abs(s) >= attitude.on_angle else 0.0  # type: ignore[attr-defined]
+            raise ProblemError(f"attitude control {attitude.name!r}: no starting mode known for it")
 
     def act(self, name: str, t_si: float, system: PhaseSystem, phase: Phase, t: float, y: np.ndarray,
             pars: list[float]) -> tuple[bool, RunStatus | None]:

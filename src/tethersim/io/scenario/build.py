@@ -11,6 +11,7 @@ from pydantic import PrivateAttr, ValidationError, model_validator
 
 from tethersim.integrate.problem import (
     EventSettings,
+    LengthProgramme,
     InitialTetherState,
     Problem,
     ProblemError,
@@ -186,8 +187,8 @@ class Scenario(ScenarioTables):
             )
 
         length_rate = self.initial.length_rate
-        if length_rate is None and law.kind == "length":
-            length_rate = law.initial_rate(self.initial.length, omega)  # type: ignore[attr-defined]
+        if length_rate is None and law.kind == "length" and isinstance(law, LengthProgramme):
+            length_rate = law.initial_rate(self.initial.length, omega)
         if length_rate is None:
             messages.append(
                 f"initial.length_rate: missing; the tension law {law.name!r}{first_law_field} needs the "
@@ -213,8 +214,10 @@ class Scenario(ScenarioTables):
         simulation = self.simulation
         if simulation.duration is not None:
             duration = simulation.duration
-        else:
-            duration = simulation.duration_orbits * 2.0 * math.pi / omega  # type: ignore[operator]
+        elif simulation.duration_orbits is not None:
+            duration = simulation.duration_orbits * 2.0 * math.pi / omega
+        else:  # SimulationTable requires one of the two
+            raise AssertionError("[simulation] has neither duration nor duration_orbits")
         messages += self._return_messages(document, params, duration)
         messages += self._nominal_programme_messages()
         if messages:

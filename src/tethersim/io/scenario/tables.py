@@ -7,9 +7,9 @@ Each table checks its own fields (unknown keys are errors) and builds its core o
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, Self, Union, get_type_hints
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Self, TypeVar, Union, get_type_hints
 
 from pydantic import (
     BaseModel,
@@ -33,6 +33,7 @@ from tethersim.control.tension import LAWS, LawError, TensionLaw
 from tethersim.integrate.problem import (
     END_QUANTITIES,
     FORMULATIONS,
+    EngineName,
     CircularOrbit,
     EllipticOrbit,
     EventSettings,
@@ -55,6 +56,18 @@ class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+_T = TypeVar("_T", bound=_Table)
+
+
+# The words a field accepts are those of the core's registries, so its Literal type is built
+# at run time (pydantic reads it then); a type checker cannot evaluate it, and sees the static
+# type of the TYPE_CHECKING branch instead (a str for a word of a registry).
+if TYPE_CHECKING:
+    _CentralBodyName = str
+else:
+    _CentralBodyName = Literal[tuple(CENTRAL_BODIES)]
+
+
 class ScenarioInfo(_Table):
     """``[scenario]``: what the scenario is called and what it is for."""
 
@@ -65,7 +78,7 @@ class ScenarioInfo(_Table):
 class CentralBodyTable(_Table):
     """``[central_body]``: a catalogue name, or both ``mu`` and ``radius``."""
 
-    name: Literal[tuple(CENTRAL_BODIES)] | None = Field(  # type: ignore[valid-type]
+    name: _CentralBodyName | None = Field(
         None, description="catalogue name of the central body"
     )
     mu: Annotated[float | None, _positive("m^3/s^2", "gravitational parameter mu", "mu must be positive")] = None
@@ -88,7 +101,9 @@ class CentralBodyTable(_Table):
         """The central body: from the catalogue, or a custom one named ``"custom"``."""
         if self.name is not None:
             return CENTRAL_BODIES[self.name]
-        return CentralBody("custom", mu=self.mu, radius=self.radius)  # type: ignore[arg-type]
+        if self.mu is None or self.radius is None:  # _one_form requires both
+            raise AssertionError("[central_body] has neither a name nor both mu and radius")
+        return CentralBody("custom", mu=self.mu, radius=self.radius)
 
 
 _MASS_REASON = "a mass must be positive"
@@ -185,15 +200,19 @@ class InitialTable(_Table):
     alpha_rate: Annotated[float, _Quantity(_RATE, "rate of alpha")]
 
 
-def _build_core(table: _Table, core_class: type, key: str, error: type[Exception]) -> Any:
+def _build_core(table: _Table, core_class: type[TensionLaw] | type[AttitudeControl], key: str,
+                error: type[Exception]) -> Any:
     """The core object named by a table's ``key``, built from the table's other keys.
 
     A core error ``"<name>.<field> = ...: reason"`` becomes a :class:`_TableError` on that
     field of the table (or on ``key`` when the message names no field).
     """
     names = core_class.parameter_names()
+    # The registered classes are dataclasses whose fields are these names; their bases declare
+    # no such constructor, hence the untyped call.
+    construct: Callable[..., Any] = core_class
     try:
-        return core_class(**{name: getattr(table, name) for name in names})
+        return construct(**{name: getattr(table, name) for name in names})
     except error as exc:
         split = _split_core_message(str(exc), {f"{core_class.name}.{name}": name for name in names})
         if split is None:
@@ -202,8 +221,8 @@ def _build_core(table: _Table, core_class: type, key: str, error: type[Exception
         raise _TableError(keys, rest.partition(": ")[2] or rest) from None
 
 
-def _core_table(core_class: type, key: str, choices: Sequence[str], kind: str, description: str,
-                base: type[_Table]) -> type[_Table]:
+def _core_table(core_class: type[TensionLaw] | type[AttitudeControl], key: str, choices: Sequence[str], kind: str,
+                description: str, base: type[_T]) -> type[_T]:
     """The table of one registered core class: ``key = "<name>"`` and its parameters in their units.
 
     ``kind`` names the class in the parameters' meanings (``"law"``: "parameter a of the
@@ -267,7 +286,11 @@ _LAW_TABLES: dict[str, type[_LawTable]] = {name: _law_table(law) for name, law i
 _LAW_TABLES["tabulated"] = TabulatedLawTable
 
 
-_BUILT_IN_LAW_TABLE = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]  # type: ignore[valid-type]
+# The union of the registered laws' tables is built at run time (see _CentralBodyName).
+if TYPE_CHECKING:
+    _BUILT_IN_LAW_TABLE = _LawTable
+else:
+    _BUILT_IN_LAW_TABLE = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]
 
 
 class NominalProgrammeLawTable(_LawTable):
@@ -299,10 +322,15 @@ _LAW_TABLES["nominal_programme"] = NominalProgrammeLawTable
 _ORBIT_TABLES: dict[str, type[_Table]] = {"circular": CircularOrbitTable, "elliptic": EllipticOrbitTable}
 
 
-OrbitTable = Annotated[Union[tuple(_ORBIT_TABLES.values())], Field(discriminator="kind")]  # type: ignore[valid-type]
-
-
-LawTable = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]  # type: ignore[valid-type]
+# The unions of the variants are built at run time from their registries (see _CentralBodyName).
+if TYPE_CHECKING:
+    OrbitTable = CircularOrbitTable | EllipticOrbitTable
+    LawTable = _LawTable
+    _EndQuantity = str
+else:
+    OrbitTable = Annotated[Union[tuple(_ORBIT_TABLES.values())], Field(discriminator="kind")]
+    LawTable = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]
+    _EndQuantity = Literal[tuple(END_QUANTITIES)]
 
 
 _END_MEANINGS = {
@@ -318,7 +346,7 @@ _END_MEANINGS = {
 class PhaseEndTable(_Table):
     """An entry of ``[[phases.ends]]``: the phase ends when ``quantity`` crosses ``value``."""
 
-    quantity: Literal[tuple(END_QUANTITIES)] = Field(  # type: ignore[valid-type]
+    quantity: _EndQuantity = Field(
         description="what ends the phase: " + ", ".join(f"{q} [{readable(u)}]" for q, u in END_QUANTITIES.items())
     )
     value: Any = Field(description="the value whose crossing ends the phase, in the unit of the quantity")
@@ -351,7 +379,7 @@ class PhaseTable(_Table):
     """An entry of ``[[phases]]``: a name, a ``[phases.tension]`` law and its ``[[phases.ends]]``."""
 
     name: _NonEmptyText = Field(description="name of the phase")
-    tension: LawTable  # type: ignore[valid-type]
+    tension: LawTable
     ends: list[PhaseEndTable] = Field(
         default_factory=list, description="what ends the phase (none: it lasts to the end of the run)"
     )
@@ -395,12 +423,14 @@ class DeployerTable(_Table):
 class _AttitudeTable(_Table):
     """Base of the ``[attitude]`` tables; :func:`_attitude_table` makes one per controller."""
 
+    if TYPE_CHECKING:
+        control: str  # a field of each controller's table (``Literal[<name>]``, from _core_table)
+
     _controller: AttitudeControl | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
     def _build_controller(self) -> Self:
-        self._controller = _build_core(self, ATTITUDE_CONTROLLERS[self.control], "control",  # type: ignore[attr-defined]
-                                       AttitudeError)
+        self._controller = _build_core(self, ATTITUDE_CONTROLLERS[self.control], "control", AttitudeError)
         return self
 
     def build(self) -> AttitudeControl:
@@ -411,7 +441,7 @@ class _AttitudeTable(_Table):
 
 def _attitude_table(controller: type[AttitudeControl]) -> type[_AttitudeTable]:
     """The table of one controller: ``control = "<name>"`` and its parameters in their units."""
-    return _core_table(controller, "control", list(ATTITUDE_CONTROLLERS), "attitude control",  # type: ignore[return-value]
+    return _core_table(controller, "control", list(ATTITUDE_CONTROLLERS), "attitude control",
                        "attitude controller", _AttitudeTable)
 
 
@@ -429,7 +459,11 @@ _ATTITUDE_TABLES: dict[str, type[_AttitudeTable]] = {
 }
 
 
-AttitudeTable = Annotated[Union[tuple(_ATTITUDE_TABLES.values())], Field(discriminator="control")]  # type: ignore[valid-type]
+# Built at run time from the registry (see _CentralBodyName).
+if TYPE_CHECKING:
+    AttitudeTable = _AttitudeTable
+else:
+    AttitudeTable = Annotated[Union[tuple(_ATTITUDE_TABLES.values())], Field(discriminator="control")]
 
 
 _EVENT_DEFAULTS = EventSettings()
@@ -448,16 +482,31 @@ _EVENT_CHOICES = get_type_hints(EventSettings)
 _SOLVER_CHOICES = get_type_hints(SolverSettings)
 
 
+# Read from the core's annotations at run time; the same Literal types, written out, for a
+# type checker (which cannot index a dict of annotations).
+if TYPE_CHECKING:
+    _OnTarget = Literal["stop", "switch"]
+    _OnSlack = Literal["stop", "clip"]
+    _Engine = EngineName
+    _Formulation = str
+    _ReleaseCondition = str
+else:
+    _OnTarget = _EVENT_CHOICES["on_target"]
+    _OnSlack = _EVENT_CHOICES["on_slack"]
+    _Engine = _SOLVER_CHOICES["engine"]
+    _Formulation = Literal[FORMULATIONS]
+
+
 class EventsTable(_Table):
     """``[events]``: what ends or switches a run (optional table)."""
 
     target_length: Annotated[
         float | None, _positive("m", "length whose crossing is an event", "the target length must be positive")
     ] = None
-    on_target: _EVENT_CHOICES["on_target"] = Field(  # type: ignore[valid-type]
+    on_target: _OnTarget = Field(
         _EVENT_DEFAULTS.on_target, description="at the target length: stop, or switch to [after_target]"
     )
-    on_slack: _EVENT_CHOICES["on_slack"] = Field(  # type: ignore[valid-type]
+    on_slack: _OnSlack = Field(
         _EVENT_DEFAULTS.on_slack, description="when the law asks for negative tension: stop, or clip it to zero"
     )
     minimum_length: Annotated[
@@ -477,13 +526,13 @@ class SimulationTable(_Table):
     output_step: Annotated[
         float | None, _positive("s", "spacing of the output samples (default: duration/1000)", "a step must be positive")
     ] = None
-    formulation: Literal[FORMULATIONS] = Field(  # type: ignore[valid-type]
+    formulation: _Formulation = Field(
         _PROBLEM_DEFAULTS["formulation"], description="equations of motion"
     )
     dimensionless: StrictBool = Field(
         _PROBLEM_DEFAULTS["dimensionless"], description="integrate the dimensionless form (circular orbits only)"
     )
-    engine: _SOLVER_CHOICES["engine"] = Field(  # type: ignore[valid-type]
+    engine: _Engine = Field(
         _SOLVER_DEFAULTS.engine, description="integrator: Taylor (heyoka, compiled) or DOP853 (scipy)"
     )
     tolerance: Annotated[
@@ -514,6 +563,10 @@ RELEASE_CONDITIONS: dict[str, str | None] = {
 }
 
 
+if not TYPE_CHECKING:  # built at run time from RELEASE_CONDITIONS (see _CentralBodyName)
+    _ReleaseCondition = Literal[tuple(RELEASE_CONDITIONS)]
+
+
 _RELEASE_MEANINGS = {
     "time": "time since the start of the run",
     "length": "deployed length l",
@@ -537,7 +590,7 @@ class ReleaseTable(_Table):
     ``omega r2 (3/2 + sqrt(3) sin phi_max)``. No ``value`` or ``direction`` is given.
     """
 
-    at: Literal[tuple(RELEASE_CONDITIONS)] = Field(  # type: ignore[valid-type]
+    at: _ReleaseCondition = Field(
         description="what releases the end body: time [s], length [m], angle [rad] crossing value, or "
         "vertical_backswing (phi crosses 0 increasing: the end body moves backwards through the vertical)"
     )
@@ -633,9 +686,9 @@ class CapsuleTable(_Table):
             raise _TableError(("parachute_altitude",), "at or above the entry interface; expected < "
                                                        f"entry_interface_altitude ({_number(self.entry_interface_altitude)} m)")
         layer = [key for key in ("surface_density", "scale_height") if getattr(self, key) is not None]
-        missing = [key for key in ("surface_density", "scale_height") if key not in layer]
-        if self.atmosphere == "exponential" and missing:
-            raise _TableError(missing, 'missing; atmosphere = "exponential" needs surface_density [kg/m^3] and '
+        absent = [key for key in ("surface_density", "scale_height") if key not in layer]
+        if self.atmosphere == "exponential" and absent:
+            raise _TableError(absent, 'missing; atmosphere = "exponential" needs surface_density [kg/m^3] and '
                                        "scale_height [m]")
         if self.atmosphere == "us76" and layer:
             raise _TableError(layer, 'not used with atmosphere = "us76"; remove it or set atmosphere = "exponential"')
@@ -649,10 +702,14 @@ class CapsuleTable(_Table):
         if self.atmosphere == "us76":
             atmosphere = US76
         else:
-            atmosphere = exponential_atmosphere(self.surface_density, self.scale_height)  # type: ignore[arg-type]
+            if self.surface_density is None or self.scale_height is None:  # _consistent requires both
+                raise AssertionError('[capsule] atmosphere = "exponential" without surface_density and scale_height')
+            atmosphere = exponential_atmosphere(self.surface_density, self.scale_height)
         chute = None
         if self.parachute_altitude is not None:
-            chute = Parachute(self.parachute_altitude, self.parachute_ballistic_coefficient)  # type: ignore[arg-type]
+            if self.parachute_ballistic_coefficient is None:  # _consistent requires both
+                raise AssertionError("[capsule] parachute_altitude without parachute_ballistic_coefficient")
+            chute = Parachute(self.parachute_altitude, self.parachute_ballistic_coefficient)
         flight = FlightSettings(EARTH, atmosphere, Capsule(self.ballistic_coefficient, self.nose_radius, chute),
                                 self.entry_interface_altitude, self.time_limit, self.output_step)
         return ReturnSettings(flight, self.inclination, self.node, self.argument_of_latitude, self.greenwich_angle,
