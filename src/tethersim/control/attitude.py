@@ -26,64 +26,14 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from tethersim.model.layout import Layout, LayoutUnits, check_declared_units, field_layout, quantity
+from tethersim.control.base import AttitudeControl, AttitudeError
+from tethersim.control.registry import ATTITUDE_CONTROLLERS, register_controller
+from tethersim.model.layout import Layout, quantity
 
 __all__ = ["ATTITUDE_CONTROLLERS", "AttitudeControl", "AttitudeError", "PDAttitudeControl", "ThrusterAttitudeControl"]
 
 
-class AttitudeError(ValueError):
-    """Impossible controller values."""
-
-
-class AttitudeControl:
-    """Base of the controllers: frozen dataclasses of SI floats, each field declared with its
-    unit (``torque: float = quantity("N m")``, UDUNITS), checked when the class is defined."""
-
-    name: ClassVar[str]
-    #: Units of the values (UDUNITS), in field order: those of :meth:`layout`.
-    units = LayoutUnits()
-    #: The controller's modes: runtime parameters that the driver changes at located events,
-    #: after its values, with their units.
-    modes: ClassVar[Layout] = Layout((), ())
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-        check_declared_units(cls)
-
-    @classmethod
-    def layout(cls) -> Layout:
-        """Names, order and units of the controller's values (its fields)."""
-        return field_layout(cls)
-
-    def __post_init__(self) -> None:
-        for name in self.layout().names:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise AttitudeError(f"{self.name}.{name} = {value!r}: expected a finite number")
-            object.__setattr__(self, name, float(value))
-
-    def values(self) -> tuple[float, ...]:
-        """Numeric values in the order of :meth:`layout`."""
-        return tuple(float(getattr(self, name)) for name in self.layout().names)
-
-    @classmethod
-    def parameter_names(cls) -> tuple[str, ...]:
-        """Names of the controller's values, in order."""
-        return cls.layout().names
-
-    @classmethod
-    def example(cls, *, omega: float, inertia: float) -> "AttitudeControl":
-        """A controller that holds the test system's spacecraft, for the test that covers every
-        registered controller (``tests/control/test_registry.py``); each controller defines its own.
-
-        ``omega`` [rad/s] is the orbital rate and ``inertia`` [kg m^2] the spacecraft's moment of
-        inertia ``Iz``; the controller must hold the body against the tension moment of a
-        tether of a few km.
-        """
-        raise NotImplementedError(f"{cls.__name__} has no example: define the classmethod example(cls, *, omega, "
-                                  "inertia) in its class (see AttitudeControl.example)")
-
-
+@register_controller
 @dataclass(frozen=True)
 class PDAttitudeControl(AttitudeControl):
     """Proportional-derivative torque with a limit.
@@ -132,6 +82,7 @@ class PDAttitudeControl(AttitudeControl):
                    maximum_torque=inertia * natural**2 * 0.05, reference_angle=0.0)  # rad, rad
 
 
+@register_controller
 @dataclass(frozen=True)
 class ThrusterAttitudeControl(AttitudeControl):
     """On/off thrusters with a dead band and hysteresis.
@@ -183,9 +134,3 @@ class ThrusterAttitudeControl(AttitudeControl):
         natural = 10 * omega  # rad/s
         return cls(torque=inertia * natural**2 * 0.1, on_angle=math.radians(1.0), off_angle=math.radians(0.5),  # rad
                    rate_gain=2 / natural, reference_angle=0.0)  # rad
-
-
-#: Controllers by scenario name.
-ATTITUDE_CONTROLLERS: dict[str, type[AttitudeControl]] = {
-    c.name: c for c in (PDAttitudeControl, ThrusterAttitudeControl)
-}

@@ -65,7 +65,8 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # scipy.interpolate takes ~0.3 s to import: only where a table is interpolated
     from scipy.interpolate import CubicHermiteSpline, CubicSpline, PchipInterpolator, PPoly
 
-from tethersim.control.tension import LawContext, LawError, TensionLaw
+from tethersim.control.base import LawContext, LawError, ScenarioForm, ScenarioKey, TensionLaw
+from tethersim.control.registry import register_law
 from tethersim.model._layouts import ELLIPTIC_STATE
 from tethersim.model.layout import Layout, quantity
 
@@ -261,6 +262,7 @@ def _check_interval(law: TensionLaw) -> None:
         raise LawError(f"{law.name}.duration = {law.duration!r} s: must be positive")  # type: ignore[attr-defined]
 
 
+@register_law
 @dataclass(frozen=True)
 class TimePolynomialTension(TensionLaw):
     """One piece of a tabulated tension: ``P = c0 + c1 s + c2 s^2 + c3 s^3`` [N].
@@ -292,6 +294,11 @@ class TimePolynomialTension(TensionLaw):
     name: ClassVar[str] = "time_polynomial_tension"
     can_change_sign: ClassVar[bool] = False
 
+    @classmethod
+    def scenario_form(cls) -> ScenarioForm | None:
+        """None: a piece is made by a tabulated law, never written in a scenario file."""
+        return None
+
     def __post_init__(self) -> None:
         super().__post_init__()
         _check_interval(self)
@@ -318,6 +325,7 @@ class TimePolynomialTension(TensionLaw):
                     duration=duration)
 
 
+@register_law
 @dataclass(frozen=True)
 class TimePolynomialLength(TensionLaw):
     """One piece of a length programme: ``l_ref = c0 + c1 s + c2 s^2 + c3 s^3`` [m].
@@ -344,6 +352,17 @@ class TimePolynomialLength(TensionLaw):
     c3: float = quantity("m")
     name: ClassVar[str] = "time_polynomial_length"
     kind: ClassVar[str] = "length"
+
+    @classmethod
+    def scenario_form(cls) -> ScenarioForm | None:
+        """None: a piece is made by a tabulated law, never written in a scenario file."""
+        return None
+
+    def length_scales(self) -> tuple[float, ...]:
+        """Nothing: the coefficients are those of a polynomial, not lengths the tether reaches
+        (all but the first are differences over the piece); the run's length scale comes
+        from its initial length and its ends."""
+        return ()
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -378,6 +397,7 @@ class TimePolynomialLength(TensionLaw):
                     duration=duration)
 
 
+@register_law
 @dataclass(frozen=True)
 class TimePolynomialTracking(TensionLaw):
     """One piece of a nominal programme.
@@ -413,6 +433,17 @@ class TimePolynomialTracking(TensionLaw):
     k_l: float = quantity("1")
     k_v: float = quantity("1")
     name: ClassVar[str] = "time_polynomial_tracking"
+
+    @classmethod
+    def scenario_form(cls) -> ScenarioForm | None:
+        """None: a piece is made by a tabulated law, never written in a scenario file."""
+        return None
+
+    def length_scales(self) -> tuple[float, ...]:
+        """Nothing: the coefficients are those of a polynomial, not lengths the tether reaches
+        (all but the first are differences over the piece); the run's length scale comes
+        from its initial length and its ends."""
+        return ()
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -513,6 +544,7 @@ class PiecewiseLaw(TensionLaw):
                        "phase_list() expands it")
 
 
+@register_law
 @dataclass(frozen=True, eq=False)
 class TabulatedTension(PiecewiseLaw):
     """Tension interpolated in a tabulated history.
@@ -553,6 +585,15 @@ class TabulatedTension(PiecewiseLaw):
         self._set_pieces(TimePolynomialTension, {"interpolant": interpolant})
 
     @classmethod
+    def scenario_form(cls) -> ScenarioForm:
+        """``law = "tabulated"``: a history file (tension or length), shared with the other tabulated law."""
+        return TABULATED_FORM
+
+    def provenance(self) -> dict[str, Any]:
+        """Where the table came from: file, SHA-256, quantity, interpolation, number of samples."""
+        return _history_provenance(self.history, self.interpolation)
+
+    @classmethod
     def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
         """Five tensions about half the gravity-gradient tension at 2 km, PCHIP, over 0.3 orbit,
         while the tether pays out from 2 km."""
@@ -563,6 +604,7 @@ class TabulatedTension(PiecewiseLaw):
                     duration=duration)
 
 
+@register_law
 @dataclass(frozen=True, eq=False)
 class TabulatedLength(PiecewiseLaw):
     """Length programme through a tabulated length history (C2 cubic spline).
@@ -605,6 +647,15 @@ class TabulatedLength(PiecewiseLaw):
         self._set_pieces(TimePolynomialLength,
                          {"interpolant": CubicSpline(x, self.history.value, bc_type=bc, extrapolate=False)})
 
+    @classmethod
+    def scenario_form(cls) -> ScenarioForm:
+        """``law = "tabulated"``: a history file (tension or length), shared with the other tabulated law."""
+        return TABULATED_FORM
+
+    def provenance(self) -> dict[str, Any]:
+        """Where the table came from: file, SHA-256, quantity, interpolation, number of samples."""
+        return _history_provenance(self.history, "cubic_spline")
+
     def initial_rate(self, l0: float, omega: float) -> float:
         """The rate [m/s] the programme requires at its start (``l0`` [m] must be the first length)."""
         return self.pieces()[0].initial_rate(l0, omega)  # type: ignore[attr-defined]
@@ -620,6 +671,7 @@ class TabulatedLength(PiecewiseLaw):
                     duration=duration)
 
 
+@register_law
 @dataclass(frozen=True, eq=False)
 class NominalProgramme(PiecewiseLaw):
     """Tracking of a nominal run by feedback on the length and rate errors.
@@ -683,6 +735,12 @@ class NominalProgramme(PiecewiseLaw):
                          {"reference": CubicHermiteSpline(x, arrays["length"], arrays["length_rate"], extrapolate=False),
                           "nominal_tension": PchipInterpolator(x, arrays["tension"], extrapolate=False)},
                          self.k_l, self.k_v)
+
+    @classmethod
+    def scenario_form(cls) -> ScenarioForm:
+        """``law = "nominal_programme"`` (in a phase): gains and a nested nominal law; the
+        scenario builds a :class:`NominalTracking`, which the run turns into this programme."""
+        return NOMINAL_PROGRAMME_FORM
 
     @classmethod
     def from_trajectory(cls, trajectory: Any, k_l: float, k_v: float) -> "NominalProgramme":
@@ -789,6 +847,11 @@ class NominalTracking(TensionLaw):
     def values(self) -> tuple[float, ...]:
         return ()
 
+    def provenance(self) -> dict[str, Any]:
+        """The gains and the nominal law (its name and its own provenance)."""
+        return {"k_l": {"value": self.k_l, "units": "1"}, "k_v": {"value": self.k_v, "units": "1"},
+                "nominal": {"law": self.nominal.name, "law_parameters": self.nominal.provenance()}}
+
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:
         return ()
@@ -796,3 +859,56 @@ class NominalTracking(TensionLaw):
     def programme(self, nominal_run: Any) -> NominalProgramme:
         """The tracking law of a nominal run's samples (a Trajectory of the tracked phase only)."""
         return NominalProgramme.from_trajectory(nominal_run, self.k_l, self.k_v)
+
+
+def _history_provenance(history: History, interpolation: str) -> dict[str, Any]:
+    return {"file": history.source, "sha256": history.sha256, "quantity": history.quantity,
+            "interpolation": interpolation, "samples": int(len(history.time))}
+
+
+def _tabulated_from_scenario(file: Path, interpolation: str, initial_rate: float | None) -> PiecewiseLaw:
+    return tabulated_law(read_history(file), interpolation, initial_rate)
+
+
+#: The scenario form ``law = "tabulated"`` (both tabulated laws).
+TABULATED_FORM = ScenarioForm(
+    name="tabulated",
+    meaning="replay a tabulated history from a CSV file",
+    doc="""``law = "tabulated"``: replay a history read from a CSV file (time and tension, or time
+    and length; see :func:`tethersim.control.tabulated.read_history`).""",
+    keys={
+        "file": ScenarioKey("CSV file with columns 'time [s]' and 'tension [N]' or 'length [m]', relative to the "
+                            "scenario file", path=True),
+        "interpolation": ScenarioKey("linear or pchip (tension history), cubic_spline (length history)",
+                                     choices=tuple(sorted({i for values in INTERPOLATIONS.values() for i in values}))),
+        "initial_rate": ScenarioKey("length rate the spline starts with (length history)", unit="m s-1", optional=True),
+    },
+    build=_tabulated_from_scenario,
+    errors=(HistoryError, OSError),
+    error_key="file",
+)
+
+#: The scenario form ``law = "nominal_programme"`` (a phase that tracks the run of a nominal law).
+NOMINAL_PROGRAMME_FORM = ScenarioForm(
+    name="nominal_programme",
+    meaning="track the run of a nominal law by feedback",
+    doc="""``law = "nominal_programme"`` (in a phase): track the run of a nominal law.
+
+    The reference is the run of the same scenario with the nominal law in this phase
+    (``[phases.tension.nominal]``, any other law), integrated when the run starts (never when
+    the scenario is read or checked); this phase then applies ``P = P_nom(t) + m_star
+    omega^2 [k_l (l - l_ref(t)) + k_v (l_dot - l_dot_ref(t)) / omega]``
+    (:class:`tethersim.control.tabulated.NominalTracking`) with the phase's own ends.
+    Requires ``tether.tension_reference = "lagrangian"`` (the reference tension is the
+    Lagrangian one).
+    """,
+    keys={
+        "k_l": ScenarioKey("gain on the length error", unit="1"),
+        "k_v": ScenarioKey("gain on the rate error", unit="1"),
+        "nominal": ScenarioKey("the nominal law whose run is tracked", law=True),
+    },
+    build=lambda k_l, k_v, nominal: NominalTracking(nominal, k_l, k_v),
+    errors=(LawError,),
+    phases_only="its reference is the run of the nominal law in that phase",
+    lagrangian_only="a nominal_programme tracks the Lagrangian tension of its nominal run",
+)

@@ -28,7 +28,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from tethersim.model.layout import Layout, LayoutUnits, check_declared_units, field_layout, quantity
+from tethersim.control.base import LawContext, LawError, TensionLaw
+from tethersim.control.registry import LAWS, register_law
+from tethersim.model.layout import quantity
 
 __all__ = [
     "BoundedRetrieval",
@@ -36,6 +38,7 @@ __all__ = [
     "ConstantTension",
     "ExponentialDeployment",
     "LAWS",
+    "LawContext",
     "LawError",
     "LinearFeedback",
     "TensionLaw",
@@ -43,110 +46,7 @@ __all__ = [
 ]
 
 
-class LawError(ValueError):
-    """A tension law was given impossible values."""
-
-
-@dataclass(frozen=True)
-class LawContext:
-    """Quantities of the system that a law may use, as expressions of the current namespace.
-
-    Attributes
-    ----------
-    t : time since the start of the run [s] (``tau = omega t`` in the dimensionless form)
-    l, l_dot : deployed length [m] and its rate [m/s]
-    m_star : reduced mass of the tether system, ``I_C / l^2`` [kg]
-    omega : reference orbital rate [rad/s] (circular rate, or mean motion of the initial orbit)
-    phi, phi_dot : tether angle to the local vertical [rad] and its rate in the orbital frame [rad/s]
-    phase_time : time since the start of the problem's current phase [s], in the unit of ``t``
-        (the pieces of a piecewise law share their phase's; ``None`` outside a run, so that a
-        law that needs it fails loudly)
-    """
-
-    t: Any
-    l: Any
-    l_dot: Any
-    m_star: Any
-    omega: Any
-    phi: Any = 0.0
-    phi_dot: Any = 0.0
-    phase_time: Any = None
-
-
-class TensionLaw:
-    """Base of the built-in laws. Subclasses are frozen dataclasses of SI floats, each field
-    declared with its unit (``rate: float = quantity("m s-1")``, UDUNITS), which is checked
-    when the class is defined."""
-
-    #: Registered name used in scenario files.
-    name: ClassVar[str]
-    #: ``"tension"`` (the law gives P) or ``"length"`` (the law gives l_ddot).
-    kind: ClassVar[str] = "tension"
-    #: Units of the values (UDUNITS), in field order: those of :meth:`layout`.
-    units = LayoutUnits()
-    #: Whether the law can run on the compiled engine.
-    compiled: ClassVar[bool] = True
-    #: Whether the tension can change sign during a run (a constant cannot: it is checked
-    #: once at the start, and no slack event is armed for it).
-    can_change_sign: ClassVar[bool] = True
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-        check_declared_units(cls)
-
-    @classmethod
-    def layout(cls) -> Layout:
-        """Names, order and units of the law's values: its fields that carry a unit (the
-        runtime parameters of the engine, in this order)."""
-        return field_layout(cls)
-
-    def values(self) -> tuple[float, ...]:
-        """Numeric values of the law, in the order of :meth:`layout` (the runtime parameters of the engine)."""
-        return tuple(float(getattr(self, name)) for name in self.layout().names)
-
-    @classmethod
-    def parameter_names(cls) -> tuple[str, ...]:
-        """Names of the law's values, in order."""
-        return cls.layout().names
-
-    def __post_init__(self) -> None:
-        for name in self.layout().names:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise LawError(f"{self.name}.{name} = {value!r}: expected a real number")
-            if not math.isfinite(value):
-                raise LawError(f"{self.name}.{name} = {value!r}: must be finite")
-            object.__setattr__(self, name, float(value))
-
-    @staticmethod
-    def expression(ns: Any, ctx: LawContext, values: Sequence[Any]) -> Any:
-        """Tension [N] (``kind == "tension"``) or ``l_ddot`` [m/s^2] (``kind == "length"``)."""
-        raise NotImplementedError
-
-    @classmethod
-    def example(cls, *, omega: float, m_star: float) -> dict[str, Any]:
-        """A short, physically sensible run of the law, for the test that covers every registered
-        law (``tests/control/test_registry.py``); each law defines its own.
-
-        Parameters
-        ----------
-        omega : float
-            Orbital rate of the test system [rad/s].
-        m_star : float
-            Reduced mass of the test system with a short tether [kg]: the scale of a tension
-            ``m_star omega^2 l``.
-
-        Returns
-        -------
-        dict
-            ``law`` (an instance of exactly this class), the initial ``l`` [m], ``l_dot`` [m/s]
-            (the rate a length programme requires), ``phi`` [rad] and ``phi_dot`` [rad/s], and
-            the ``duration`` [s] of a run in which the law never asks for a negative tension.
-        """
-        raise NotImplementedError(f"{cls.__name__} has no example: define the classmethod example(cls, *, omega, "
-                                  "m_star) in its class (see TensionLaw.example)")
-
-
+@register_law
 @dataclass(frozen=True)
 class ConstantTension(TensionLaw):
     """``P = tension`` [N]."""
@@ -170,6 +70,7 @@ class ConstantTension(TensionLaw):
                     duration=0.3 * 2 * math.pi / omega)  # 0.3 orbit [s]
 
 
+@register_law
 @dataclass(frozen=True)
 class LinearFeedback(TensionLaw):
     """Kissel-type feedback ``P = m_star omega^2 [a (l - l_c) + b l_dot / omega + c l_c]``.
@@ -209,6 +110,7 @@ class LinearFeedback(TensionLaw):
                     duration=0.5 * 2 * math.pi / omega)  # half an orbit [s]
 
 
+@register_law
 @dataclass(frozen=True)
 class UniformDeployment(TensionLaw):
     """Length programme ``l_dot = rate`` (constant; negative for retrieval) [m/s].
@@ -237,6 +139,7 @@ class UniformDeployment(TensionLaw):
                     duration=0.5 * 2 * math.pi / omega)  # half an orbit [s]
 
 
+@register_law
 @dataclass(frozen=True)
 class ExponentialDeployment(TensionLaw):
     """Length programme ``l = l0 exp(c omega t)``: ``l_ddot = (c omega)^2 l``.
@@ -289,8 +192,15 @@ class CallableTension(TensionLaw):
         if not callable(self.function):
             raise LawError(f"callable.function = {self.function!r}: expected a callable")
 
+    def provenance(self) -> dict[str, Any]:
+        """The function's qualified name (module and name), ``{"function": ...}``."""
+        label = getattr(self.function, "__qualname__", None) or repr(self.function)
+        module = getattr(self.function, "__module__", None)
+        return {"function": f"{module}.{label}" if module else label}
 
 
+
+@register_law
 @dataclass(frozen=True)
 class BoundedRetrieval(TensionLaw):
     """Length programme for retrieval with a provably bounded in-plane swing.
@@ -446,10 +356,3 @@ class BoundedRetrieval(TensionLaw):
                 inside = middle
             else:
                 outside = middle
-
-
-#: Registered built-in laws by scenario name.
-LAWS: dict[str, type[TensionLaw]] = {
-    law.name: law
-    for law in (ConstantTension, LinearFeedback, UniformDeployment, ExponentialDeployment, BoundedRetrieval)
-}
