@@ -338,24 +338,15 @@ def info_lines() -> list[str]:
     lines = [f"tethersim {tethersim_version()}", f"python {platform.python_version()} ({sys.executable})"]
     packages = ["heyoka", "numpy", "scipy", "xarray", "h5netcdf", "h5py", "matplotlib", "pydantic", "pint", "typer"]
     lines.append("packages: " + ", ".join(f"{name} {_distribution_version(name)}" for name in packages))
-    from tethersim.control.tension import LAWS
+    from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS
     from tethersim.integrate.problem import FORMULATIONS, Problem, SolverSettings
 
     default_formulation = Problem.__dataclass_fields__["formulation"].default
     lines.append(f"formulations: {', '.join(FORMULATIONS)} (default {default_formulation})")
-    laws = []
-    for name, law in LAWS.items():
-        parameters = ", ".join(f"{p} [{u}]" for p, u in zip(law.parameter_names(), law.units))
-        laws.append(f"{name} ({law.kind}: {parameters})")
-    lines.append("laws: " + "; ".join(laws) + "; tabulated (file [CSV], interpolation); "
-                 "callable (Python API only, scipy engine); NominalProgramme (Python API)")
-    from tethersim.control.attitude import ATTITUDE_CONTROLLERS
-
-    controllers = []
-    for name, controller in ATTITUDE_CONTROLLERS.items():
-        parameters = ", ".join(f"{p} [{u}]" for p, u in zip(controller.parameter_names(), controller.units))
-        controllers.append(f"{name} ({parameters})")
-    lines.append("attitude control: " + "; ".join(controllers))
+    # Each registered law and controller says what it is (TensionLaw.info, AttitudeControl.info).
+    lines.append("laws: " + "; ".join(law.info() for law in LAWS.values())
+                 + "; and any Python function P(t, state) through the Python API (scipy engine)")
+    lines.append("attitude control: " + "; ".join(controller.info() for controller in ATTITUDE_CONTROLLERS.values()))
     lines.append(f"engines: heyoka, scipy (default {SolverSettings.engine})")
     try:
         from tethersim.integrate import cache_directory, cache_limit

@@ -57,7 +57,8 @@ def _variable_scales(problem: Problem, form: str, n_quadratures: int,
                      phases: tuple[Phase, ...] | None = None) -> tuple[np.ndarray, float]:
     """Scale of each integrated variable and of time, in integration units.
 
-    Lengths scale with the largest length of the problem (initial, phase ends or commanded),
+    Lengths scale with the largest length of the problem (initial, phase ends, or a law's
+    ``length_scales()``: by default its values in m, such as a commanded length),
     rates with that length times the reference rate omega, angles with 1 rad (the true
     anomaly with the total angle of the run), the work with ``m2 (omega l)^2``, the control
     impulses with ``Iz omega``, time with ``1 / omega``. Both engines use them: heyoka
@@ -66,7 +67,7 @@ def _variable_scales(problem: Problem, form: str, n_quadratures: int,
     omega = problem.reference_rate()
     lengths = [problem.initial.l, 1.0]
     for phase in problem.phase_list() if phases is None else phases:
-        lengths.append(getattr(phase.law, "l_c", 0.0))
+        lengths += phase.law.length_scales()  # the law's lengths, by default its values in m
         lengths += [end.value for end in phase.ends if end.quantity == "length"]
     l_scale = max(lengths)
     work = problem.params.m2 * (omega * l_scale) ** 2

@@ -150,29 +150,11 @@ def tethersim_version() -> str:
 
 
 def _law_description(law: TensionLaw | None) -> tuple[str, dict[str, Any]]:
-    """Name and ``{field: {"value", "units"}}`` of a law (a callable: its qualified name)."""
+    """Name and provenance of a law: what the law's own ``provenance()`` records (by default
+    ``{field: {"value", "units"}}``; a table: its file and hash; a callable: its qualified name)."""
     if law is None:
         return "", {}
-    nominal = getattr(law, "nominal", None)
-    if isinstance(nominal, TensionLaw):  # a nominal programme: the law it tracks and its gains
-        nominal_name, nominal_parameters = _law_description(nominal)
-        return law.name, {"k_l": {"value": law.k_l, "units": "1"}, "k_v": {"value": law.k_v, "units": "1"},
-                          "nominal": {"law": nominal_name, "law_parameters": nominal_parameters}}
-    history = getattr(law, "history", None)
-    if history is not None:  # a tabulated law: where its table came from
-        return law.name, {"file": history.source, "sha256": history.sha256, "quantity": history.quantity,
-                          "interpolation": getattr(law, "interpolation", "cubic_spline"),
-                          "samples": int(len(history.time))}
-    if not law.compiled and hasattr(law, "function"):
-        function = law.function  # type: ignore[attr-defined]
-        label = getattr(function, "__qualname__", None) or repr(function)
-        module = getattr(function, "__module__", None)
-        return law.name, {"function": f"{module}.{label}" if module else label}
-    units = tuple(law.units) + ("",) * len(law.parameter_names())
-    return law.name, {
-        name: {"value": value, "units": udunits(unit)}
-        for name, value, unit in zip(law.parameter_names(), law.values(), units)
-    }
+    return law.name, law.provenance()
 
 
 def _dataclass_values(obj: Any, units: Mapping[str, str]) -> dict[str, Any]:

@@ -90,7 +90,7 @@ import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Self, Union, get_args, get_origin, get_type_hints
+from typing import Annotated, Any, ClassVar, Literal, Self, Union, get_args, get_origin, get_type_hints
 
 from pydantic import (
     BaseModel,
@@ -105,16 +105,15 @@ from pydantic import (
     model_validator,
 )
 from pydantic.fields import FieldInfo
-from pydantic_core import ErrorDetails, core_schema
+from pydantic_core import ErrorDetails, PydanticUndefined, core_schema
 
 from tethersim.mission.atmosphere import US76, exponential_atmosphere
 from tethersim.mission.earth import EARTH
 from tethersim.mission.flight import Capsule, FlightSettings, Parachute
 from tethersim.mission.settings import ReturnSettings
-from tethersim.control.attitude import ATTITUDE_CONTROLLERS, AttitudeControl, AttitudeError
+from tethersim.control.base import AttitudeControl, AttitudeError, ScenarioForm, TensionLaw
 from tethersim.control.deployer import Deployer, DeployerError
-from tethersim.control.tabulated import INTERPOLATIONS, HistoryError, NominalTracking, read_history, tabulated_law
-from tethersim.control.tension import LAWS, LawError, TensionLaw
+from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS, generation
 from tethersim.integrate.problem import (
     END_QUANTITIES,
     FORMULATIONS,
@@ -458,13 +457,34 @@ def _core_table(core_class: type, key: str, choices: Sequence[str], kind: str, d
 
 
 class _LawTable(_Table):
-    """Base of ``[tension]`` and ``[after_target]``; :func:`_law_table` makes one per law."""
+    """Base of ``[tension]``, ``[after_target]`` and ``[phases.tension]``: one table per scenario
+    form of the registered laws (:func:`_law_table`), which builds the law with the form's
+    ``build``."""
 
     _law: TensionLaw | None = PrivateAttr(default=None)
+    #: The law's scenario form (set on each table made by :func:`_law_table`).
+    _form: ClassVar[ScenarioForm]
 
     @model_validator(mode="after")
-    def _build_law(self) -> Self:
-        self._law = _build_core(self, LAWS[self.law], "law", LawError)  # type: ignore[attr-defined]
+    def _build_law(self, info: ValidationInfo) -> Self:
+        form = type(self)._form
+        base = Path((info.context or {}).get("base", "."))
+        values: dict[str, Any] = {}
+        for name, key in form.keys.items():
+            value = getattr(self, name)
+            if value is not None and key.path:
+                value = Path(value) if Path(value).is_absolute() else base / value
+            elif value is not None and key.law:
+                value = value.build()
+            values[name] = value
+        try:
+            self._law = form.build(**values)
+        except form.errors as exc:
+            split = _split_core_message(str(exc), {f"{form.name}.{name}": name for name in form.keys})
+            if split is None:
+                raise _TableError((form.error_key,), str(exc)) from None
+            keys, rest = split
+            raise _TableError(keys, rest.partition(": ")[2] or rest) from None
         return self
 
     def build(self) -> TensionLaw:
@@ -473,68 +493,81 @@ class _LawTable(_Table):
         return self._law
 
 
-def _law_table(law: type[TensionLaw]) -> type[_LawTable]:
-    """The table of one registered law: ``law = "<name>"`` and its parameters in their units."""
-    return _core_table(law, "law", list(LAWS), "law", "tension law or length programme", _LawTable)  # type: ignore[return-value]
+def _scenario_forms() -> dict[str, ScenarioForm]:
+    """The scenario forms of the registered laws, by the name a scenario writes, in the order of
+    the registry (classes that share a form, like the two tabulated laws, give it once)."""
+    forms: dict[str, ScenarioForm] = {}
+    for law in LAWS.values():
+        form = law.scenario_form()
+        if form is None:
+            continue
+        if forms.setdefault(form.name, form) is not form:
+            raise TypeError(f"{law.__module__}.{law.__qualname__}: its scenario form {form.name!r} is not the one "
+                            "another registered law declares under that name")
+    return forms
 
 
-class TabulatedLawTable(_LawTable):
-    """``law = "tabulated"``: replay a history read from a CSV file (time and tension, or time
-    and length; see :func:`tethersim.control.tabulated.read_history`)."""
-
-    law: Literal["tabulated"] = Field(description="replay a tabulated history from a CSV file")
-    file: _NonEmptyText = Field(description="CSV file with columns 'time [s]' and 'tension [N]' or 'length [m]', "
-                                            "relative to the scenario file")
-    interpolation: Literal[tuple(sorted({i for values in INTERPOLATIONS.values() for i in values}))] = Field(  # type: ignore[valid-type]
-        description="linear or pchip (tension history), cubic_spline (length history)")
-    initial_rate: Annotated[float | None, _Quantity("m/s", "length rate the spline starts with (length history)")] = None
-
-    @model_validator(mode="after")
-    def _build_law(self, info: ValidationInfo) -> Self:  # type: ignore[override]
-        base = Path((info.context or {}).get("base", "."))
-        path = Path(self.file) if Path(self.file).is_absolute() else base / self.file
-        try:
-            self._law = tabulated_law(read_history(path), self.interpolation, self.initial_rate)
-        except HistoryError as exc:
-            raise _TableError(("file",), str(exc)) from None
-        except OSError as exc:
-            raise _TableError(("file",), f"cannot read {path}: {exc.strerror or exc}") from None
-        return self
+def _key_field(name: str, key: Any, nested: Any) -> tuple[Any, Any]:
+    """The pydantic field of one key of a scenario form (``nested``: the type of a nested law)."""
+    if key.unit is not None:
+        kind: Any = Annotated[float, _Quantity(readable(key.unit), key.meaning)]  # the core's UDUNITS, as pint reads it
+        return (Annotated[float | None, _Quantity(readable(key.unit), key.meaning)], None) if key.optional else (kind, ...)
+    if key.choices:
+        kind = Literal[key.choices]  # type: ignore[valid-type]
+    elif key.law:
+        kind = nested
+    else:
+        kind = _NonEmptyText
+    if key.optional:
+        return kind | None, Field(None, description=key.meaning)
+    return kind, Field(description=key.meaning)
 
 
-_LAW_TABLES: dict[str, type[_LawTable]] = {name: _law_table(law) for name, law in LAWS.items()}
-_LAW_TABLES["tabulated"] = TabulatedLawTable
-_BUILT_IN_LAW_TABLE = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]  # type: ignore[valid-type]
+def _law_table(form: ScenarioForm, choices: Sequence[str], nested: Any) -> type[_LawTable]:
+    """The table of one scenario form: ``law = "<name>"`` and the form's keys.
 
-
-class NominalProgrammeLawTable(_LawTable):
-    """``law = "nominal_programme"`` (in a phase): track the run of a nominal law.
-
-    The reference is the run of the same scenario with the nominal law in this phase
-    (``[phases.tension.nominal]``, any other law), integrated when the run starts (never when
-    the scenario is read or checked); this phase then applies ``P = P_nom(t) + m_star
-    omega^2 [k_l (l - l_ref(t)) + k_v (l_dot - l_dot_ref(t)) / omega]``
-    (:class:`tethersim.control.tabulated.NominalTracking`) with the phase's own ends.
-    Requires ``tether.tension_reference = "lagrangian"`` (the reference tension is the
-    Lagrangian one).
+    The ``law`` key of a form made from a law's fields lists ``choices`` (those forms' names).
     """
+    meaning = f"{form.meaning} ({', '.join(choices)})" if form.automatic else form.meaning
+    fields: dict[str, Any] = {"law": (Literal[form.name], Field(description=meaning))}
+    for name, key in form.keys.items():
+        fields[name] = _key_field(name, key, nested)
+    law = LAWS.get(form.name)
+    title = f"{law.__name__}Table" if form.automatic and law is not None else f"{form.name.title().replace('_', '')}LawTable"
+    table = create_model(title, __base__=_LawTable, __doc__=form.doc, **fields)
+    table._form = form
+    return table  # type: ignore[return-value]
 
-    law: Literal["nominal_programme"] = Field(description="track the run of a nominal law by feedback")
-    k_l: Annotated[float, _Quantity("1", "gain on the length error")]
-    k_v: Annotated[float, _Quantity("1", "gain on the rate error")]
-    nominal: _BUILT_IN_LAW_TABLE = Field(description="the nominal law whose run is tracked")
 
-    @model_validator(mode="after")
-    def _build_law(self) -> Self:  # type: ignore[override]
-        self._law = NominalTracking(self.nominal.build(), self.k_l, self.k_v)
-        return self
+def _law_tables() -> dict[str, type[_LawTable]]:
+    """A table per scenario form of the registered laws, by name. A form with a nested law
+    takes any of the others."""
+    forms = _scenario_forms()
+    choices = [name for name, form in forms.items() if form.automatic]
+    tables: dict[str, type[_LawTable]] = {}
+    plain = [form for form in forms.values() if not form.nests_a_law]
+    for form in plain:
+        tables[form.name] = _law_table(form, choices, None)
+    nested = _union([tables[form.name] for form in plain])
+    for form in forms.values():
+        if form.nests_a_law:
+            tables[form.name] = _law_table(form, choices, nested)
+    return {name: tables[name] for name in forms}
 
 
-_LAW_TABLES["nominal_programme"] = NominalProgrammeLawTable
+def _union(tables: Sequence[type[_Table]]) -> Any:
+    return Annotated[Union[tuple(tables)], Field(discriminator="law")]  # type: ignore[valid-type]
+
+
+#: The law tables, by the name a scenario writes (refreshed from the registry, see
+#: :func:`_refresh_law_tables`), and the registry generation they were made from.
+_LAW_TABLES: dict[str, type[_LawTable]] = _law_tables()
+_LAW_TABLES_GENERATION = generation()
+LawTable = _union(list(_LAW_TABLES.values()))
+
 _ORBIT_TABLES: dict[str, type[_Table]] = {"circular": CircularOrbitTable, "elliptic": EllipticOrbitTable}
 
 OrbitTable = Annotated[Union[tuple(_ORBIT_TABLES.values())], Field(discriminator="kind")]  # type: ignore[valid-type]
-LawTable = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]  # type: ignore[valid-type]
 
 
 _END_MEANINGS = {
@@ -980,6 +1013,7 @@ class Scenario(_Table):
             Listing every problem found.
         """
         base = Path(source).parent if source not in ("<dict>", "<string>") else Path.cwd()
+        _refresh_law_tables()
         try:
             scenario = cls.model_validate(document, context={"base": str(base)})
         except ValidationError as exc:
@@ -1063,9 +1097,10 @@ class Scenario(_Table):
         if self.phases is not None and not self.phases:
             raise _ChecksFailed(["phases: empty; give at least one [[phases]] entry"])
         for name in ("tension", "after_target"):
-            if isinstance(getattr(self, name), NominalProgrammeLawTable):
-                raise _ChecksFailed([f'{name}.law = "nominal_programme": only in a [[phases]] entry (its reference '
-                                     "is the run of the nominal law in that phase)"])
+            table = getattr(self, name)
+            if table is not None and table._form.phases_only:
+                raise _ChecksFailed([f"{name}.law = {_toml(table.law)}: only in a [[phases]] entry "
+                                     f"({table._form.phases_only})"])
         phases = tuple(phase.build() for phase in self.phases) if self.phases is not None else ()
         law = self.tension.build() if self.tension is not None else phases[0].law
         first_law_field = "" if self.tension is not None else " of phases[0].tension"
@@ -1108,7 +1143,7 @@ class Scenario(_Table):
         else:
             duration = simulation.duration_orbits * 2.0 * math.pi / omega  # type: ignore[operator]
         messages += self._return_messages(document, params, duration)
-        messages += self._nominal_programme_messages()
+        messages += self._lagrangian_only_messages()
         if messages:
             raise _ChecksFailed(messages)
         assert params is not None and length_rate is not None
@@ -1149,12 +1184,14 @@ class Scenario(_Table):
         except ProblemError as exc:
             raise _ChecksFailed([_relabel(exc, _PROBLEM_FIELDS)]) from None
 
-    def _nominal_programme_messages(self) -> list[str]:
-        """A nominal programme tracks the Lagrangian tension of its nominal run."""
-        tracking = any(isinstance(table.tension, NominalProgrammeLawTable) for table in self.phases or ())
-        if tracking and self.tether.tension_reference != "lagrangian":
-            return ['tether.tension_reference = "exit": a nominal_programme tracks the Lagrangian tension '
-                    'of its nominal run; expected "lagrangian"']
+    def _lagrangian_only_messages(self) -> list[str]:
+        """A law of a phase whose form needs the Lagrangian tension (a nominal programme tracks
+        the Lagrangian tension of its nominal run)."""
+        for table in self.phases or ():
+            form = table.tension._form
+            if form.lagrangian_only and self.tether.tension_reference != "lagrangian":
+                return [f"tether.tension_reference = {_toml(self.tether.tension_reference)}: "
+                        f'{form.lagrangian_only}; expected "lagrangian"']
         return []
 
     def _return_messages(self, document: Mapping[str, Any], params: Parameters | None, duration: float) -> list[str]:
@@ -1191,6 +1228,28 @@ class Scenario(_Table):
             elif table is not None:
                 _render_table(blocks, f"[{table_name}]", table_name, table)
         return "\n\n".join(blocks) + "\n"
+
+
+def _refresh_law_tables() -> None:
+    """Remake the law tables if the registry changed since they were made (a law registered
+    after this module was imported, or removed): the tables of ``[tension]``,
+    ``[after_target]`` and ``[phases.tension]`` are always those of the registered laws."""
+    global _LAW_TABLES_GENERATION, LawTable
+    if _LAW_TABLES_GENERATION == generation():
+        return
+    tables = _law_tables()
+    _LAW_TABLES.clear()
+    _LAW_TABLES.update(tables)
+    LawTable = _union(list(tables.values()))
+    # The models that hold a law table, inner ones first (a rebuilt model takes the schemas of
+    # the models it holds as they are).
+    for model, name, annotation, default in ((PhaseTable, "tension", LawTable, PydanticUndefined),
+                                             (Scenario, "tension", LawTable | None, None),
+                                             (Scenario, "after_target", LawTable | None, None)):
+        model.__pydantic_fields__[name] = FieldInfo.from_annotated_attribute(annotation, default)
+    PhaseTable.model_rebuild(force=True)
+    Scenario.model_rebuild(force=True)
+    _LAW_TABLES_GENERATION = generation()
 
 
 def _render_table(blocks: list[str], header: str, path: str, table: _Table) -> None:
@@ -1247,11 +1306,13 @@ def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
         return f"the scenario = {_toml(error['input'])}: expected a table of tables, such as [scenario]"
     if loc[0] == "phases":
         return _explain_phases(error, document)
-    if loc[0] in ("tension", "after_target") and loc[1:3] == ("nominal_programme", "nominal"):
+    if loc[0] in ("tension", "after_target") and _is_nested_law(loc[1:3]):
+        # The nested law of a law table (a nominal programme's nominal) is read like a [tension] table.
+        nested_key = str(loc[2])
         table_document = document.get(str(loc[0]))
-        nominal = table_document.get("nominal") if isinstance(table_document, Mapping) else None
-        inner = _explain({**error, "loc": ("tension", *loc[3:])}, {"tension": nominal} if nominal is not None else {})
-        return f"{loc[0]}.nominal{inner[len('tension'):]}"
+        nested = table_document.get(nested_key) if isinstance(table_document, Mapping) else None
+        inner = _explain({**error, "loc": ("tension", *loc[3:])}, {"tension": nested} if nested is not None else {})
+        return f"{loc[0]}.{nested_key}{inner[len('tension'):]}"
     table_name = str(loc[0])
     if table_name in _VARIANTS and len(loc) >= 2:
         tag, key = str(loc[1]), (str(loc[2]) if len(loc) > 2 else None)
@@ -1288,6 +1349,15 @@ def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     return _message(document, [field], _PYDANTIC_REASONS.get(kind, error["msg"]))
 
 
+def _is_nested_law(tag_and_key: Sequence[Any]) -> bool:
+    """Whether ``(law name, key)`` of an error location is a nested law table of that law's form."""
+    if len(tag_and_key) < 2:
+        return False
+    table = _LAW_TABLES.get(str(tag_and_key[0]))
+    key = table._form.keys.get(str(tag_and_key[1])) if table is not None else None
+    return key is not None and key.law
+
+
 def _explain_phases(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     """An error inside ``[[phases]]``, named ``phases[i].tension.a``, ``phases[i].ends[j].value``, ..."""
     loc, kind = error["loc"], error["type"]
@@ -1302,12 +1372,13 @@ def _explain_phases(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     rest = loc[2:]
     if not rest:
         return _message(document, [prefix], "expected a table with name, [phases.tension] and [[phases.ends]]")
-    if rest[0] == "tension" and len(rest) >= 3 and rest[1] == "nominal_programme" and rest[2] == "nominal":
-        # The nominal law of a nominal programme is itself read like a [tension] table.
+    if rest[0] == "tension" and _is_nested_law(rest[1:3]):
+        # The nested law of a law table (a nominal programme's nominal) is itself read like a [tension] table.
+        nested_key = str(rest[2])
         tension_document = phase_document.get("tension")
-        nominal = tension_document.get("nominal") if isinstance(tension_document, Mapping) else None
-        inner = _explain({**error, "loc": ("tension", *rest[3:])}, {"tension": nominal} if nominal is not None else {})
-        return f"{prefix}.tension.nominal{inner[len('tension'):]}"
+        nested = tension_document.get(nested_key) if isinstance(tension_document, Mapping) else None
+        inner = _explain({**error, "loc": ("tension", *rest[3:])}, {"tension": nested} if nested is not None else {})
+        return f"{prefix}.tension.{nested_key}{inner[len('tension'):]}"
     if rest[0] == "tension":
         # The law table of a phase is read like the top-level [tension] table.
         inner = _explain({**error, "loc": rest}, {"tension": phase_document.get("tension", _ABSENT)}
