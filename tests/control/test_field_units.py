@@ -10,13 +10,13 @@ from typing import Any, ClassVar
 import pytest
 
 from tethersim.control import ATTITUDE_CONTROLLERS, LAWS, AttitudeControl, Deployer, TensionLaw
-from tethersim.control.tabulated import TimePolynomialLength, TimePolynomialTension, TimePolynomialTracking
+from tethersim.control.tabulated import PiecewiseLaw
 from tethersim.integrate.system import Scaling
 from tethersim.model.dimensions import UnitSpellingError, canonical, readable
 from tethersim.model.layout import quantity
 
-CLASSES = [*LAWS.values(), TimePolynomialTension, TimePolynomialLength, TimePolynomialTracking,
-           *ATTITUDE_CONTROLLERS.values(), Deployer]
+#: Every registered law (the pieces of the tabulated laws among them), controller, and the deployer.
+CLASSES = [*LAWS.values(), *ATTITUDE_CONTROLLERS.values(), Deployer]
 UNITS = sorted({(cls.__name__, name, unit) for cls in CLASSES
                 for name, unit in zip(cls.layout().names, cls.layout().units)})
 
@@ -24,7 +24,8 @@ UNITS = sorted({(cls.__name__, name, unit) for cls in CLASSES
 @pytest.mark.parametrize("cls", CLASSES, ids=[c.__name__ for c in CLASSES])
 def test_every_float_field_of_a_registered_class_is_in_its_layout(cls: type) -> None:
     floats = tuple(f.name for f in fields(cls) if f.type in ("float", float))
-    assert cls.layout().names == floats
+    # A piecewise law is run as its pieces: its own layout is empty, the pieces' hold the values.
+    assert cls.layout().names == (() if issubclass(cls, PiecewiseLaw) else floats)
 
 
 @pytest.mark.parametrize("owner, name, unit", UNITS)

@@ -1,12 +1,12 @@
 """Every registered tension law and attitude controller, run on both engines, with the energy balance.
 
-The laws are taken from the registries themselves: ``LAWS`` (the scenario names of the tension
-laws and length programmes) and the public laws of :mod:`tethersim.control.tabulated` (its
-``__all__``; bases without a ``name``, like ``PiecewiseLaw``, are left out). The controllers
-are ``ATTITUDE_CONTROLLERS``, plus no controller. A new law or controller is covered here with
-no edit of this file, once it has its registry entry and its example values: a classmethod
-``example`` on its class, in its own file (see ``TensionLaw.example`` and
-``AttitudeControl.example``). A registered class without one fails here, saying what to add.
+The laws are taken from the registry itself, :mod:`tethersim.control.registry`: ``LAWS`` (every
+registered tension law and length programme, the tabulated laws and their pieces among them)
+and ``ATTITUDE_CONTROLLERS``, plus no controller. A new law or controller is covered here with
+no edit of this file, once it has its registry entry (``@register_law``, ``@register_controller``)
+and its example values: a classmethod ``example`` on its class, in its own file (see
+``TensionLaw.example`` and ``AttitudeControl.example``). A registered class without one fails
+here, saying what to add.
 
 For every law and every controller (and none), the law's example runs on a circular orbit in
 the ``coupled`` formulation, on both engines, and the tests check that:
@@ -30,9 +30,8 @@ import numpy as np
 import pytest
 
 from physics.test_integrals import derived, work_energy_residual
-from tethersim.control import tabulated
-from tethersim.control.attitude import ATTITUDE_CONTROLLERS, AttitudeControl
-from tethersim.control.tension import LAWS, TensionLaw
+from tethersim.control.base import AttitudeControl, TensionLaw
+from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS
 from tethersim.integrate import CircularOrbit, InitialTetherState, Problem, SolverSettings, Trajectory, run
 from tethersim.integrate.engines import RTOL_FLOOR
 from tethersim.model._generated import mass_functions
@@ -55,17 +54,8 @@ TOLERANCE = 1e-15  # [1]
 EXAMPLE_KEYS = {"law", "l", "l_dot", "phi", "phi_dot", "duration"}
 
 
-def registered_laws() -> dict[str, type[TensionLaw]]:
-    """Every registered law by name: ``LAWS`` and the named public laws of ``tabulated``."""
-    laws = dict(LAWS)
-    for attribute in tabulated.__all__:
-        candidate = getattr(tabulated, attribute)
-        if isinstance(candidate, type) and issubclass(candidate, TensionLaw) and getattr(candidate, "name", None):
-            laws.setdefault(candidate.name, candidate)
-    return laws
-
-
-LAW_TYPES = registered_laws()
+#: Every registered law by name, as the tests are collected.
+LAW_TYPES: dict[str, type[TensionLaw]] = dict(LAWS)
 CONTROLLER_TYPES: dict[str, type[AttitudeControl] | None] = {"none": None, **ATTITUDE_CONTROLLERS}
 
 

@@ -8,6 +8,7 @@ import pytest
 
 from tethersim.control.tension import (
     LAWS,
+    BoundedRetrieval,
     CallableTension,
     ConstantTension,
     ExponentialDeployment,
@@ -21,8 +22,14 @@ OMEGA = 1.15e-3  # rad/s
 CONTEXT = LawContext(t=0.0, l=12e3, l_dot=2.0, m_star=21.0, omega=OMEGA)
 
 
-def test_registry_names_the_built_in_laws() -> None:
-    assert sorted(LAWS) == ["bounded_retrieval", "constant", "exponential", "linear_feedback", "uniform"]
+#: The laws this module ships; a law added in its own file joins the registry beside them.
+SHIPPED = {"constant": ConstantTension, "linear_feedback": LinearFeedback, "uniform": UniformDeployment,
+           "exponential": ExponentialDeployment, "bounded_retrieval": BoundedRetrieval}
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_registry_holds_each_shipped_law_under_its_name(name: str) -> None:
+    assert LAWS.get(name) is SHIPPED[name]
 
 
 def test_linear_feedback_is_the_kissel_law() -> None:
