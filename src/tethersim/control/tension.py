@@ -14,6 +14,9 @@ Every built-in law is written once, as an expression over a namespace ``ns`` (``
 The numeric values of a law are runtime parameters: one compiled integrator serves every
 value (see :meth:`TensionLaw.values`).
 
+The base class and its hooks are in :mod:`tethersim.control.base`; each law here is registered
+by name with ``@register_law`` (:mod:`tethersim.control.registry`, docs/laws.md).
+
 Sign convention: ``P > 0`` is traction. The tension set by a law is the Lagrangian
 tension ``P`` of the length equation (docs/model.md, section 6), not the exit tension at the deployer.
 """

@@ -20,7 +20,9 @@ silent defaults for physics), while the solver settings have defaults::
                     kind = "elliptic": perigee_altitude, apogee_altitude [m], true_anomaly [rad]
     [initial]       length [m], length_rate [m/s] (may be omitted for a length programme),
                     phi [rad], phi_rate [rad/s], alpha [rad], alpha_rate [rad/s]
-    [tension]       law = a name of LAWS, and the law's parameters in its units; or
+    [tension]       law = the name of a registered law (tethersim.control.registry.LAWS; the
+                    tables are made from each law's scenario form), and the law's parameters
+                    in its units; or
                     law = "tabulated", file (CSV of "time [s]" and "tension [N]" or "length [m]",
                     relative to the scenario file), interpolation (linear | pchip for tension,
                     cubic_spline for length), initial_rate [m/s] (optional, length only); or
