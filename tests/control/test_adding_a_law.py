@@ -23,8 +23,15 @@ from typer.testing import CliRunner
 
 from control.test_registry import M_STAR, OMEGA, ORBIT, OUTPUT_STEP, PARAMS, TOLERANCE, accumulated_error, state_scales
 from tethersim import cli
-from tethersim.control.base import LawContext, TensionLaw
-from tethersim.control.registry import LAWS, RegistryError, register_law, unregister_law
+from tethersim.control.base import AttitudeControl, LawContext, TensionLaw
+from tethersim.control.registry import (
+    LAWS,
+    RegistryError,
+    register_controller,
+    register_law,
+    unregister_controller,
+    unregister_law,
+)
 from tethersim.integrate import InitialTetherState, Problem, SolverSettings, Trajectory, run
 from tethersim.integrate.run import _form, _variable_scales
 from tethersim.io.scenario import Scenario, ScenarioError
@@ -229,3 +236,33 @@ def test_the_engines_agree_on_the_new_law_state(registered) -> None:
     error = accumulated_error(hp, heyoka) + accumulated_error(sp, scipy)
     scales = np.maximum(state_scales(heyoka), state_scales(scipy))
     np.testing.assert_allclose(scipy.state[:, 4:] / scales, heyoka.state[:, 4:] / scales, rtol=0, atol=error)
+
+
+# ---- an attitude controller: its table and its listing come from the registry too ------------------
+
+@dataclass(frozen=True)
+class RateDamper(AttitudeControl):
+    """``M_c = -gain beta_dot`` (registered only: the integrator has no branch for it, see
+    docs/laws.md, so it is read and listed here, never run)."""
+
+    gain: float = quantity("N m s rad-1")
+    name: ClassVar[str] = "test_damper"
+
+
+@pytest.fixture
+def registered_controller() -> Iterator[type[RateDamper]]:
+    """The registry entry of the new controller, for one test."""
+    register_controller(RateDamper)
+    yield RateDamper
+    unregister_controller(RateDamper)
+
+
+def test_a_scenario_builds_a_registered_controller_from_its_table(registered_controller) -> None:
+    document = demo_with(tomllib.loads(DEMO.read_text(encoding="utf-8"))["tension"])
+    document["attitude"] = {"control": "test_damper", "gain": "2 N m s/rad"}
+    assert Scenario.from_dict(document).to_problem().attitude == RateDamper(gain=2.0)
+
+
+def test_tethersim_info_lists_a_registered_controller_with_its_units(registered_controller) -> None:
+    result = CliRunner().invoke(cli.app, ["info"])
+    assert "test_damper (gain [N m s rad-1])" in result.stdout

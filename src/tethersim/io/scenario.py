@@ -562,7 +562,7 @@ def _union(tables: Sequence[type[_Table]]) -> Any:
 
 
 #: The law tables, by the name a scenario writes (refreshed from the registry, see
-#: :func:`_refresh_law_tables`), and the registry generation they were made from.
+#: :func:`_refresh_registered_tables`), and the registry generation they were made from.
 _LAW_TABLES: dict[str, type[_LawTable]] = _law_tables()
 _LAW_TABLES_GENERATION = generation()
 LawTable = _union(list(_LAW_TABLES.values()))
@@ -1015,7 +1015,7 @@ class Scenario(_Table):
             Listing every problem found.
         """
         base = Path(source).parent if source not in ("<dict>", "<string>") else Path.cwd()
-        _refresh_law_tables()
+        _refresh_registered_tables()
         try:
             scenario = cls.model_validate(document, context={"base": str(base)})
         except ValidationError as exc:
@@ -1232,22 +1232,27 @@ class Scenario(_Table):
         return "\n\n".join(blocks) + "\n"
 
 
-def _refresh_law_tables() -> None:
-    """Remake the law tables if the registry changed since they were made (a law registered
-    after this module was imported, or removed): the tables of ``[tension]``,
-    ``[after_target]`` and ``[phases.tension]`` are always those of the registered laws."""
-    global _LAW_TABLES_GENERATION, LawTable
+def _refresh_registered_tables() -> None:
+    """Remake the law and controller tables if a registry changed since they were made (a law
+    or controller registered after this module was imported, or removed): the tables of
+    ``[tension]``, ``[after_target]``, ``[phases.tension]`` and ``[attitude]`` are always those
+    of the registered classes."""
+    global _LAW_TABLES_GENERATION, LawTable, AttitudeTable
     if _LAW_TABLES_GENERATION == generation():
         return
     tables = _law_tables()
     _LAW_TABLES.clear()
     _LAW_TABLES.update(tables)
     LawTable = _union(list(tables.values()))
+    _ATTITUDE_TABLES.clear()
+    _ATTITUDE_TABLES.update({name: _attitude_table(controller) for name, controller in ATTITUDE_CONTROLLERS.items()})
+    AttitudeTable = Annotated[Union[tuple(_ATTITUDE_TABLES.values())], Field(discriminator="control")]  # type: ignore[valid-type]
     # The models that hold a law table, inner ones first (a rebuilt model takes the schemas of
     # the models it holds as they are).
     for model, name, annotation, default in ((PhaseTable, "tension", LawTable, PydanticUndefined),
                                              (Scenario, "tension", LawTable | None, None),
-                                             (Scenario, "after_target", LawTable | None, None)):
+                                             (Scenario, "after_target", LawTable | None, None),
+                                             (Scenario, "attitude", AttitudeTable | None, None)):
         model.__pydantic_fields__[name] = FieldInfo.from_annotated_attribute(annotation, default)
     PhaseTable.model_rebuild(force=True)
     Scenario.model_rebuild(force=True)
