@@ -21,14 +21,11 @@ demo: $(STAMP)
 	mkdir -p $(OUT)
 	$(BIN)/tethersim run $(DEMO_SCENARIO) -o $(OUT)/demo.nc --csv $(OUT)/demo.csv --plots $(OUT)/figures
 
-## Run the test suite, the generated-code staleness check and the layer contract.
+## Run the generated-code staleness check, the layer contracts, the type checker and the test suite.
 test: $(STAMP)
 	$(BIN)/python -m tethersim.symbolic.codegen --check
 	$(BIN)/lint-imports
-	# mypy (configured in pyproject.toml) is clean outside the law registry and law tables
-	# being rewritten (control/, io/scenario/tables.py law tables, io/dataset.py
-	# _law_description); uncomment once those are typed:
-	# $(BIN)/mypy
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 ## Regenerate src/tethersim/model/_generated.py from the Lagrangian.

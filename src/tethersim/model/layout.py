@@ -15,7 +15,6 @@ Units are UDUNITS text (:mod:`tethersim.model.dimensions`), the spelling results
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -226,16 +225,22 @@ def check_declared_units(cls: type) -> None:
                                     f"'{name}: float = quantity(\"<UDUNITS unit>\")'")
 
 
-@functools.cache
+#: The layouts :func:`field_layout` has made, by class (a class's fields do not change).
+_FIELD_LAYOUTS: dict[type, Layout] = {}
+
+
 def field_layout(cls: type) -> Layout:
     """The layout of a dataclass's fields that carry a unit, in field order.
 
     Raises :class:`UnitSpellingError` naming the class, the field and the unit if a unit is
     not canonical UDUNITS.
     """
-    chosen = [f for f in dataclasses.fields(cls) if "unit" in f.metadata]
-    units = tuple(_checked_unit(cls.__name__, f.name, f.metadata["unit"]) for f in chosen)
-    return Layout(tuple(f.name for f in chosen), units)
+    layout = _FIELD_LAYOUTS.get(cls)
+    if layout is None:
+        chosen = [f for f in dataclasses.fields(cls) if "unit" in f.metadata]
+        units = tuple(_checked_unit(cls.__name__, f.name, f.metadata["unit"]) for f in chosen)
+        layout = _FIELD_LAYOUTS[cls] = Layout(tuple(f.name for f in chosen), units)
+    return layout
 
 
 class _LaidOut(Protocol):

@@ -22,12 +22,7 @@ from tethersim.model.parameters import ParameterError, Parameters
 from tethersim.io.scenario.fields import _ChecksFailed, _number, _relabel, _toml, ScenarioError
 from tethersim.io.scenario.messages import _explain_all, _message, _syntax_hint
 from tethersim.io.scenario.render import _render_table
-from tethersim.io.scenario.tables import (
-    ScenarioTables,
-    _PARAMETER_FIELDS,
-    _PROBLEM_FIELDS,
-    NominalProgrammeLawTable,
-)
+from tethersim.io.scenario.tables import _refresh_registered_tables, ScenarioTables, _PARAMETER_FIELDS, _PROBLEM_FIELDS
 
 
 class Scenario(ScenarioTables):
@@ -89,6 +84,7 @@ class Scenario(ScenarioTables):
             Listing every problem found.
         """
         base = Path(source).parent if source not in ("<dict>", "<string>") else Path.cwd()
+        _refresh_registered_tables(cls)
         try:
             scenario = cls.model_validate(document, context={"base": str(base)})
         except ValidationError as exc:
@@ -172,9 +168,10 @@ class Scenario(ScenarioTables):
         if self.phases is not None and not self.phases:
             raise _ChecksFailed(["phases: empty; give at least one [[phases]] entry"])
         for name in ("tension", "after_target"):
-            if isinstance(getattr(self, name), NominalProgrammeLawTable):
-                raise _ChecksFailed([f'{name}.law = "nominal_programme": only in a [[phases]] entry (its reference '
-                                     "is the run of the nominal law in that phase)"])
+            table = getattr(self, name)
+            if table is not None and table._form.phases_only:
+                raise _ChecksFailed([f"{name}.law = {_toml(table.law)}: only in a [[phases]] entry "
+                                     f"({table._form.phases_only})"])
         phases = tuple(phase.build() for phase in self.phases) if self.phases is not None else ()
         law = self.tension.build() if self.tension is not None else phases[0].law
         first_law_field = "" if self.tension is not None else " of phases[0].tension"
@@ -219,7 +216,7 @@ class Scenario(ScenarioTables):
         else:  # SimulationTable requires one of the two
             raise AssertionError("[simulation] has neither duration nor duration_orbits")
         messages += self._return_messages(document, params, duration)
-        messages += self._nominal_programme_messages()
+        messages += self._lagrangian_only_messages()
         if messages:
             raise _ChecksFailed(messages)
         assert params is not None and length_rate is not None
@@ -260,12 +257,14 @@ class Scenario(ScenarioTables):
         except ProblemError as exc:
             raise _ChecksFailed([_relabel(exc, _PROBLEM_FIELDS)]) from None
 
-    def _nominal_programme_messages(self) -> list[str]:
-        """A nominal programme tracks the Lagrangian tension of its nominal run."""
-        tracking = any(isinstance(table.tension, NominalProgrammeLawTable) for table in self.phases or ())
-        if tracking and self.tether.tension_reference != "lagrangian":
-            return ['tether.tension_reference = "exit": a nominal_programme tracks the Lagrangian tension '
-                    'of its nominal run; expected "lagrangian"']
+    def _lagrangian_only_messages(self) -> list[str]:
+        """A law of a phase whose form needs the Lagrangian tension (a nominal programme tracks
+        the Lagrangian tension of its nominal run)."""
+        for table in self.phases or ():
+            form = table.tension._form
+            if form.lagrangian_only and self.tether.tension_reference != "lagrangian":
+                return [f"tether.tension_reference = {_toml(self.tether.tension_reference)}: "
+                        f'{form.lagrangian_only}; expected "lagrangian"']
         return []
 
     def _return_messages(self, document: Mapping[str, Any], params: Parameters | None, duration: float) -> list[str]:

@@ -11,7 +11,7 @@ from pydantic_core import ErrorDetails
 from tethersim.io.units import UnitError
 
 from tethersim.io.scenario.fields import _ChecksFailed, _choices, _documentation, _quoted, _TableError, _toml
-from tethersim.io.scenario.tables import _Table, _VARIANTS, PhaseEndTable, PhaseTable, ScenarioTables
+from tethersim.io.scenario.tables import _LAW_TABLES, _Table, _VARIANTS, PhaseEndTable, PhaseTable, ScenarioTables
 
 
 _ABSENT = object()
@@ -37,11 +37,13 @@ def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
         return f"the scenario = {_toml(error['input'])}: expected a table of tables, such as [scenario]"
     if loc[0] == "phases":
         return _explain_phases(error, document)
-    if loc[0] in ("tension", "after_target") and loc[1:3] == ("nominal_programme", "nominal"):
+    if loc[0] in ("tension", "after_target") and _is_nested_law(loc[1:3]):
+        # The nested law of a law table (a nominal programme's nominal) is read like a [tension] table.
+        nested_key = str(loc[2])
         table_document = document.get(str(loc[0]))
-        nominal = table_document.get("nominal") if isinstance(table_document, Mapping) else None
-        inner = _explain({**error, "loc": ("tension", *loc[3:])}, {"tension": nominal} if nominal is not None else {})
-        return f"{loc[0]}.nominal{inner[len('tension'):]}"
+        nested = table_document.get(nested_key) if isinstance(table_document, Mapping) else None
+        inner = _explain({**error, "loc": ("tension", *loc[3:])}, {"tension": nested} if nested is not None else {})
+        return f"{loc[0]}.{nested_key}{inner[len('tension'):]}"
     table_name = str(loc[0])
     if table_name in _VARIANTS and len(loc) >= 2:
         tag, key = str(loc[1]), (str(loc[2]) if len(loc) > 2 else None)
@@ -78,6 +80,15 @@ def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     return _message(document, [field], _PYDANTIC_REASONS.get(kind, error["msg"]))
 
 
+def _is_nested_law(tag_and_key: Sequence[Any]) -> bool:
+    """Whether ``(law name, key)`` of an error location is a nested law table of that law's form."""
+    if len(tag_and_key) < 2:
+        return False
+    table = _LAW_TABLES.get(str(tag_and_key[0]))
+    key = table._form.keys.get(str(tag_and_key[1])) if table is not None else None
+    return key is not None and key.law
+
+
 def _explain_phases(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     """An error inside ``[[phases]]``, named ``phases[i].tension.a``, ``phases[i].ends[j].value``, ..."""
     loc, kind = error["loc"], error["type"]
@@ -92,12 +103,13 @@ def _explain_phases(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     rest = loc[2:]
     if not rest:
         return _message(document, [prefix], "expected a table with name, [phases.tension] and [[phases.ends]]")
-    if rest[0] == "tension" and len(rest) >= 3 and rest[1] == "nominal_programme" and rest[2] == "nominal":
-        # The nominal law of a nominal programme is itself read like a [tension] table.
+    if rest[0] == "tension" and _is_nested_law(rest[1:3]):
+        # The nested law of a law table (a nominal programme's nominal) is itself read like a [tension] table.
+        nested_key = str(rest[2])
         tension_document = phase_document.get("tension")
-        nominal = tension_document.get("nominal") if isinstance(tension_document, Mapping) else None
-        inner = _explain({**error, "loc": ("tension", *rest[3:])}, {"tension": nominal} if nominal is not None else {})
-        return f"{prefix}.tension.nominal{inner[len('tension'):]}"
+        nested = tension_document.get(nested_key) if isinstance(tension_document, Mapping) else None
+        inner = _explain({**error, "loc": ("tension", *rest[3:])}, {"tension": nested} if nested is not None else {})
+        return f"{prefix}.tension.{nested_key}{inner[len('tension'):]}"
     if rest[0] == "tension":
         # The law table of a phase is read like the top-level [tension] table.
         inner = _explain({**error, "loc": rest}, {"tension": phase_document.get("tension", _ABSENT)}

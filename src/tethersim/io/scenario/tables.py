@@ -9,8 +9,10 @@ import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal, Self, TypeVar, Union, get_type_hints
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, Self, TypeVar, Union, cast, get_type_hints
 
+from pydantic.fields import FieldInfo
+from pydantic_core import PydanticUndefined
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -26,10 +28,9 @@ from tethersim.mission.atmosphere import US76, exponential_atmosphere
 from tethersim.mission.earth import EARTH
 from tethersim.mission.flight import Capsule, FlightSettings, Parachute
 from tethersim.mission.settings import ReturnSettings
-from tethersim.control.attitude import ATTITUDE_CONTROLLERS, AttitudeControl, AttitudeError
+from tethersim.control.base import AttitudeControl, AttitudeError, ScenarioForm, TensionLaw
 from tethersim.control.deployer import Deployer, DeployerError
-from tethersim.control.tabulated import INTERPOLATIONS, HistoryError, NominalTracking, read_history, tabulated_law
-from tethersim.control.tension import LAWS, LawError, TensionLaw
+from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS, generation
 from tethersim.integrate.problem import (
     END_QUANTITIES,
     FORMULATIONS,
@@ -236,13 +237,34 @@ def _core_table(core_class: type[TensionLaw] | type[AttitudeControl], key: str, 
 
 
 class _LawTable(_Table):
-    """Base of ``[tension]`` and ``[after_target]``; :func:`_law_table` makes one per law."""
+    """Base of ``[tension]``, ``[after_target]`` and ``[phases.tension]``: one table per scenario
+    form of the registered laws (:func:`_law_table`), which builds the law with the form's
+    ``build``."""
 
     _law: TensionLaw | None = PrivateAttr(default=None)
+    #: The law's scenario form (set on each table made by :func:`_law_table`).
+    _form: ClassVar[ScenarioForm]
 
     @model_validator(mode="after")
-    def _build_law(self) -> Self:
-        self._law = _build_core(self, LAWS[self.law], "law", LawError)  # type: ignore[attr-defined]
+    def _build_law(self, info: ValidationInfo) -> Self:
+        form = type(self)._form
+        base = Path((info.context or {}).get("base", "."))
+        values: dict[str, Any] = {}
+        for name, key in form.keys.items():
+            value = getattr(self, name)
+            if value is not None and key.path:
+                value = Path(value) if Path(value).is_absolute() else base / value
+            elif value is not None and key.law:
+                value = value.build()
+            values[name] = value
+        try:
+            self._law = form.build(**values)
+        except form.errors as exc:
+            split = _split_core_message(str(exc), {f"{form.name}.{name}": name for name in form.keys})
+            if split is None:
+                raise _TableError((form.error_key,), str(exc)) from None
+            keys, rest = split
+            raise _TableError(keys, rest.partition(": ")[2] or rest) from None
         return self
 
     def build(self) -> TensionLaw:
@@ -251,73 +273,81 @@ class _LawTable(_Table):
         return self._law
 
 
-def _law_table(law: type[TensionLaw]) -> type[_LawTable]:
-    """The table of one registered law: ``law = "<name>"`` and its parameters in their units."""
-    return _core_table(law, "law", list(LAWS), "law", "tension law or length programme", _LawTable)  # type: ignore[return-value]
+def _scenario_forms() -> dict[str, ScenarioForm]:
+    """The scenario forms of the registered laws, by the name a scenario writes, in the order of
+    the registry (classes that share a form, like the two tabulated laws, give it once)."""
+    forms: dict[str, ScenarioForm] = {}
+    for law in LAWS.values():
+        form = law.scenario_form()
+        if form is None:
+            continue
+        if forms.setdefault(form.name, form) is not form:
+            raise TypeError(f"{law.__module__}.{law.__qualname__}: its scenario form {form.name!r} is not the one "
+                            "another registered law declares under that name")
+    return forms
 
 
-class TabulatedLawTable(_LawTable):
-    """``law = "tabulated"``: replay a history read from a CSV file (time and tension, or time
-    and length; see :func:`tethersim.control.tabulated.read_history`)."""
-
-    law: Literal["tabulated"] = Field(description="replay a tabulated history from a CSV file")
-    file: _NonEmptyText = Field(description="CSV file with columns 'time [s]' and 'tension [N]' or 'length [m]', "
-                                            "relative to the scenario file")
-    interpolation: Literal[tuple(sorted({i for values in INTERPOLATIONS.values() for i in values}))] = Field(  # type: ignore[valid-type]
-        description="linear or pchip (tension history), cubic_spline (length history)")
-    initial_rate: Annotated[float | None, _Quantity("m/s", "length rate the spline starts with (length history)")] = None
-
-    @model_validator(mode="after")
-    def _build_law(self, info: ValidationInfo) -> Self:  # type: ignore[override]
-        base = Path((info.context or {}).get("base", "."))
-        path = Path(self.file) if Path(self.file).is_absolute() else base / self.file
-        try:
-            self._law = tabulated_law(read_history(path), self.interpolation, self.initial_rate)
-        except HistoryError as exc:
-            raise _TableError(("file",), str(exc)) from None
-        except OSError as exc:
-            raise _TableError(("file",), f"cannot read {path}: {exc.strerror or exc}") from None
-        return self
+def _key_field(name: str, key: Any, nested: Any) -> tuple[Any, Any]:
+    """The pydantic field of one key of a scenario form (``nested``: the type of a nested law)."""
+    if key.unit is not None:
+        kind: Any = Annotated[float, _Quantity(readable(key.unit), key.meaning)]  # the core's UDUNITS, as pint reads it
+        return (Annotated[float | None, _Quantity(readable(key.unit), key.meaning)], None) if key.optional else (kind, ...)
+    if key.choices:
+        kind = cast(Any, Literal)[key.choices]  # choices of a registered law: no static type
+    elif key.law:
+        kind = nested
+    else:
+        kind = _NonEmptyText
+    if key.optional:
+        return kind | None, Field(None, description=key.meaning)
+    return kind, Field(description=key.meaning)
 
 
-_LAW_TABLES: dict[str, type[_LawTable]] = {name: _law_table(law) for name, law in LAWS.items()}
+def _law_table(form: ScenarioForm, choices: Sequence[str], nested: Any) -> type[_LawTable]:
+    """The table of one scenario form: ``law = "<name>"`` and the form's keys.
 
-
-_LAW_TABLES["tabulated"] = TabulatedLawTable
-
-
-# The union of the registered laws' tables is built at run time (see _CentralBodyName).
-if TYPE_CHECKING:
-    _BUILT_IN_LAW_TABLE = _LawTable
-else:
-    _BUILT_IN_LAW_TABLE = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]
-
-
-class NominalProgrammeLawTable(_LawTable):
-    """``law = "nominal_programme"`` (in a phase): track the run of a nominal law.
-
-    The reference is the run of the same scenario with the nominal law in this phase
-    (``[phases.tension.nominal]``, any other law), integrated when the run starts (never when
-    the scenario is read or checked); this phase then applies ``P = P_nom(t) + m_star
-    omega^2 [k_l (l - l_ref(t)) + k_v (l_dot - l_dot_ref(t)) / omega]``
-    (:class:`tethersim.control.tabulated.NominalTracking`) with the phase's own ends.
-    Requires ``tether.tension_reference = "lagrangian"`` (the reference tension is the
-    Lagrangian one).
+    The ``law`` key of a form made from a law's fields lists ``choices`` (those forms' names).
     """
+    meaning = f"{form.meaning} ({', '.join(choices)})" if form.automatic else form.meaning
+    fields: dict[str, Any] = {"law": (Literal[form.name], Field(description=meaning))}
+    for name, key in form.keys.items():
+        fields[name] = _key_field(name, key, nested)
+    law = LAWS.get(form.name)
+    title = f"{law.__name__}Table" if form.automatic and law is not None else f"{form.name.title().replace('_', '')}LawTable"
+    table = create_model(title, __base__=_LawTable, __doc__=form.doc, **fields)
+    table._form = form
+    return cast(type[_LawTable], table)
 
-    law: Literal["nominal_programme"] = Field(description="track the run of a nominal law by feedback")
-    k_l: Annotated[float, _Quantity("1", "gain on the length error")]
-    k_v: Annotated[float, _Quantity("1", "gain on the rate error")]
-    nominal: _BUILT_IN_LAW_TABLE = Field(description="the nominal law whose run is tracked")
 
-    @model_validator(mode="after")
-    def _build_law(self) -> Self:  # type: ignore[override]
-        self._law = NominalTracking(self.nominal.build(), self.k_l, self.k_v)
-        return self
+def _law_tables() -> dict[str, type[_LawTable]]:
+    """A table per scenario form of the registered laws, by name. A form with a nested law
+    takes any of the others."""
+    forms = _scenario_forms()
+    choices = [name for name, form in forms.items() if form.automatic]
+    tables: dict[str, type[_LawTable]] = {}
+    plain = [form for form in forms.values() if not form.nests_a_law]
+    for form in plain:
+        tables[form.name] = _law_table(form, choices, None)
+    nested = _union([tables[form.name] for form in plain])
+    for form in forms.values():
+        if form.nests_a_law:
+            tables[form.name] = _law_table(form, choices, nested)
+    return {name: tables[name] for name in forms}
 
 
-_LAW_TABLES["nominal_programme"] = NominalProgrammeLawTable
+def _union(tables: Sequence[type[_Table]], discriminator: str = "law") -> Any:
+    """The discriminated union of ``tables`` (made at run time from a registry: no static type)."""
+    return Annotated[cast(Any, Union)[tuple(tables)], Field(discriminator=discriminator)]
 
+
+#: The law tables, by the name a scenario writes (refreshed from the registry, see
+#: :func:`_refresh_registered_tables`), and the registry generation they were made from.
+_LAW_TABLES: dict[str, type[_LawTable]] = _law_tables()
+_LAW_TABLES_GENERATION = generation()
+if TYPE_CHECKING:
+    LawTable = _LawTable
+else:
+    LawTable = _union(list(_LAW_TABLES.values()))
 
 _ORBIT_TABLES: dict[str, type[_Table]] = {"circular": CircularOrbitTable, "elliptic": EllipticOrbitTable}
 
@@ -325,11 +355,9 @@ _ORBIT_TABLES: dict[str, type[_Table]] = {"circular": CircularOrbitTable, "ellip
 # The unions of the variants are built at run time from their registries (see _CentralBodyName).
 if TYPE_CHECKING:
     OrbitTable = CircularOrbitTable | EllipticOrbitTable
-    LawTable = _LawTable
     _EndQuantity = str
 else:
     OrbitTable = Annotated[Union[tuple(_ORBIT_TABLES.values())], Field(discriminator="kind")]
-    LawTable = Annotated[Union[tuple(_LAW_TABLES.values())], Field(discriminator="law")]
     _EndQuantity = Literal[tuple(END_QUANTITIES)]
 
 
@@ -771,3 +799,32 @@ class ScenarioTables(_Table):
     release: ReleaseTable | None = None
     capsule: CapsuleTable | None = None
     simulation: SimulationTable
+
+
+def _refresh_registered_tables(root: type[_Table]) -> None:
+    """Remake the law and controller tables if a registry changed since they were made (a law
+    or controller registered after this module was imported, or removed): the tables of
+    ``[tension]``, ``[after_target]``, ``[phases.tension]`` and ``[attitude]`` are always those
+    of the registered classes. ``root`` is the model of the whole file (the scenario).
+    """
+    global _LAW_TABLES_GENERATION, LawTable, AttitudeTable
+    if _LAW_TABLES_GENERATION == generation():
+        return
+    tables = _law_tables()
+    _LAW_TABLES.clear()
+    _LAW_TABLES.update(tables)
+    LawTable = _union(list(tables.values()))
+    _ATTITUDE_TABLES.clear()
+    _ATTITUDE_TABLES.update({name: _attitude_table(controller) for name, controller in ATTITUDE_CONTROLLERS.items()})
+    AttitudeTable = _union(list(_ATTITUDE_TABLES.values()), "control")
+    # The models that hold a law table, inner ones first (a rebuilt model takes the schemas of
+    # the models it holds as they are).
+    for model, name, annotation, default in ((PhaseTable, "tension", LawTable, PydanticUndefined),
+                                             (root, "tension", LawTable | None, None),
+                                             (root, "after_target", LawTable | None, None),
+                                             (root, "attitude", AttitudeTable | None, None)):
+        # A union made at run time from a registry: no static type to give.
+        model.__pydantic_fields__[name] = FieldInfo.from_annotated_attribute(cast(Any, annotation), default)
+    PhaseTable.model_rebuild(force=True)
+    root.model_rebuild(force=True)
+    _LAW_TABLES_GENERATION = generation()
