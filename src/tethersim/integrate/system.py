@@ -36,7 +36,9 @@ compiled integrator serves every value.
 from __future__ import annotations
 
 import functools
+import hashlib
 import inspect
+import marshal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -78,6 +80,32 @@ QUADRATURES = Layout(("W", "H", "U", "V"), ("J", "N m s", "N m s", "J"),
 #: The SI unit of each quantity of the integrated variables (state and quadratures).
 SI_UNITS: dict[str, str] = {**dict(zip(ELLIPTIC_STATE.names, ELLIPTIC_STATE.units)),
                             **dict(zip(QUADRATURES.quantities, QUADRATURES.units))}
+
+
+#: The digests :func:`code_digest` has made, by class.
+_CODE_DIGESTS: dict[type, str] = {}
+
+
+def code_digest(cls: type | None) -> str:
+    """A digest of a class's qualified name and of the code of its methods and those of its bases.
+
+    Part of a system's signature, so that a law or controller defined outside tethersim (which
+    the compile cache's fingerprint of tethersim's sources does not cover) whose expression
+    changes under the same class name is compiled again, never served from the cache.
+    """
+    if cls is None:
+        return ""
+    digest = _CODE_DIGESTS.get(cls)
+    if digest is None:
+        hashed = hashlib.sha256(f"{cls.__module__}.{cls.__qualname__}".encode())
+        for klass in cls.__mro__[:-1]:  # not object
+            for name, member in sorted(vars(klass).items()):
+                code = getattr(getattr(member, "__func__", member), "__code__", None)
+                if code is not None:
+                    hashed.update(name.encode())
+                    hashed.update(marshal.dumps(code))
+        digest = _CODE_DIGESTS[cls] = hashed.hexdigest()[:16]
+    return digest
 
 
 @functools.cache
@@ -306,7 +334,8 @@ class PhaseSystem:
         attitude = self.attitude_type.name if self.attitude_type is not None else "none"
         equations_of = tuple(f"{f.__module__}.{f.__qualname__}" for f in
                              (self.equations.accelerations, self.equations.tension_for_length_acceleration))
-        return (self.law_type.__name__, self.ends, self.has_deployer, attitude, self.model.names, equations_of)
+        return (self.law_type.__name__, code_digest(self.law_type), self.ends, self.has_deployer, attitude,
+                code_digest(self.attitude_type), self.model.names, equations_of)
 
     # -- parameters -----------------------------------------------------------------
 
