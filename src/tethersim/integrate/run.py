@@ -136,8 +136,12 @@ class _Driver:
     def system(self, phase: Phase) -> PhaseSystem:
         p = self.problem
         ends = tuple((end.quantity, end.direction) for end in phase.ends)
-        return PhaseSystem(p.formulation, self.form, type(phase.law), ends, p.deployer is not None,
-                           type(p.attitude) if p.attitude is not None else None)
+        key = (p.formulation, self.form, type(phase.law), ends, p.deployer is not None,
+               type(p.attitude) if p.attitude is not None else None)
+        system = _SYSTEMS.get(key)
+        if system is None:  # a system is not changed by a run: made once per process
+            system = _SYSTEMS[key] = PhaseSystem(*key)
+        return system
 
     def parameters(self, system: PhaseSystem, phase: Phase, phase_start: float) -> list[float]:
         p = self.problem
@@ -545,6 +549,10 @@ def run(problem: Problem, progress: Callable[[float], None] | None = None) -> Tr
 def _tether_state(problem: Problem) -> tuple[float, ...]:
     """The SI tether state at the start, in the order of the ``tether`` part of the elliptic state."""
     return tuple(getattr(problem.initial, name) for name in ELLIPTIC_STATE.part("tether").names)
+
+
+#: The phase systems made so far, by what they are made of (see :meth:`_Driver.system`).
+_SYSTEMS: dict[tuple, PhaseSystem] = {}
 
 
 class _ProgressReport:

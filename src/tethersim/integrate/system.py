@@ -125,6 +125,10 @@ def integrated_variables(form: str, controlled: bool) -> Layout:
                   state.quantities + quadratures.quantities)
 
 
+#: The fractions of every Scaling made so far, by its scales and the unit (units are few).
+_FRACTIONS: dict[tuple[float, float, float, float, str], tuple[float, float]] = {}
+
+
 @dataclass(frozen=True)
 class Scaling:
     """Scales between the integrated variables and SI (all 1 except in the dimensionless form).
@@ -158,6 +162,11 @@ class Scaling:
         cached = self._fractions.get(unit)
         if cached is not None:
             return cached
+        key = (self.time, self.length, self.tension, self.work, unit)
+        cached = _FRACTIONS.get(key)
+        if cached is not None:  # another Scaling of the same scales has read this unit
+            self._fractions[unit] = cached
+            return cached
         powers = dimension(unit)
         force = powers["kg"]
         length = powers["m"] - force
@@ -175,7 +184,7 @@ class Scaling:
                     numerator = numerator * scale
                 else:
                     denominator = denominator * scale
-        self._fractions[unit] = (numerator, denominator)
+        self._fractions[unit] = _FRACTIONS[key] = (numerator, denominator)
         return numerator, denominator
 
     def factor(self, unit: str) -> float:
@@ -374,7 +383,10 @@ class PhaseSystem:
             raise ValueError(f"{len(end_values)} end values for {len(self.ends)} ends")
         blocks["law"] = law.layout().values(law.values())
         values = {f"{block}.{name}": value for block, items in blocks.items() for name, value in items.items()}
-        return [scaling.from_si(value, unit) for value, unit in zip(self.parameters.vector(values), self.parameters.units)]
+        vector = self.parameters.vector(values)
+        if scaling.time == scaling.length == scaling.tension == scaling.work == 1.0:
+            return [float(value) for value in vector]  # SI already: x * 1 / 1 is x, bit for bit
+        return [scaling.from_si(value, unit) for value, unit in zip(vector, self.parameters.units)]
 
     def model_values(self, pars: Sequence[Any]) -> dict[str, Any]:
         """The model block of a runtime-parameter vector, by name."""

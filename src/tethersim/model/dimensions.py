@@ -15,6 +15,7 @@ spelling (:func:`canonical`) is the one the fields of laws and controllers must 
 
 from __future__ import annotations
 
+import functools
 import re
 
 __all__ = ["BASE_UNITS", "UnitSpellingError", "canonical", "dimension", "readable"]
@@ -39,13 +40,19 @@ class UnitSpellingError(ValueError):
     """A unit string is not a UDUNITS product of the accepted SI names."""
 
 
-def _factors(unit: str) -> list[tuple[str, int]]:
-    """``[(name, exponent), ...]`` of a UDUNITS string, in the order written."""
+def _factors(unit: str) -> tuple[tuple[str, int], ...]:
+    """``((name, exponent), ...)`` of a UDUNITS string, in the order written."""
     if not isinstance(unit, str):
         raise UnitSpellingError(f"unit {unit!r}: expected a string")
+    return _parsed(unit)
+
+
+@functools.lru_cache(maxsize=1024)
+def _parsed(unit: str) -> tuple[tuple[str, int], ...]:
+    """:func:`_factors` of a string (read once per string: runs read the same few units often)."""
     text = unit.strip()
     if text == "1":
-        return []
+        return ()
     if not text:
         raise UnitSpellingError(f"unit {unit!r}: empty (write '1' for a dimensionless number)")
     out = []
@@ -65,7 +72,7 @@ def _factors(unit: str) -> list[tuple[str, int]]:
     repeated = sorted({name for name in names if names.count(name) > 1})
     if repeated:
         raise UnitSpellingError(f"unit {unit!r}: {', '.join(repeated)} written more than once")
-    return out
+    return tuple(out)
 
 
 def dimension(unit: str) -> dict[str, int]:
@@ -81,11 +88,16 @@ def dimension(unit: str) -> dict[str, int]:
     UnitSpellingError
         If the string is not a product of the accepted names with integer exponents.
     """
+    return dict(_powers(_factors(unit)))
+
+
+@functools.lru_cache(maxsize=1024)
+def _powers(factors: tuple[tuple[str, int], ...]) -> tuple[tuple[str, int], ...]:
     powers = dict.fromkeys(BASE_UNITS, 0)
-    for name, exponent in _factors(unit):
+    for name, exponent in factors:
         for base, power in _NAMES[name].items():
             powers[base] += power * exponent
-    return powers
+    return tuple(powers.items())
 
 
 def canonical(unit: str) -> str:

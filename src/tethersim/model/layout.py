@@ -58,6 +58,7 @@ class Layout:
     quantities: tuple[str, ...] = ()
     _index: dict[str, int] = field(init=False, repr=False, compare=False)
     _quantity_index: dict[str, int] = field(init=False, repr=False, compare=False)
+    _parts: dict[str, Layout] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         names, units = tuple(self.names), tuple(self.units)
@@ -85,6 +86,7 @@ class Layout:
                 raise LayoutError(f"layout {names}: part {part!r} [{start}:{stop}] is repeated or outside the layout")
         object.__setattr__(self, "_index", {name: i for i, name in enumerate(names)})
         object.__setattr__(self, "_quantity_index", {q: i for i, q in enumerate(quantities)})
+        object.__setattr__(self, "_parts", {})
 
     # -- lookups --------------------------------------------------------------------
 
@@ -130,9 +132,12 @@ class Layout:
         raise LayoutError(f"no part {part!r} in the layout (parts: {', '.join(p for p, _, _ in self.parts) or 'none'})")
 
     def part(self, part: str) -> Layout:
-        """The layout of a named part (its own parts dropped)."""
-        s = self.slice(part)
-        return Layout(self.names[s], self.units[s], quantities=self.quantities[s])
+        """The layout of a named part (its own parts dropped; made once per layout and part)."""
+        made = self._parts.get(part)
+        if made is None:
+            s = self.slice(part)
+            made = self._parts[part] = Layout(self.names[s], self.units[s], quantities=self.quantities[s])
+        return made
 
     def block(self, part: str, separator: str = ".") -> Layout:
         """A block of a concatenated layout (:meth:`concatenate`), named as in its own layout."""
