@@ -53,10 +53,6 @@ class CircularOrbit:
         """Orbital rate ``omega = sqrt(mu / r^3)`` [rad/s]."""
         return math.sqrt(mu / self.radius**3)
 
-    def reference_radius(self) -> float:
-        """Radius [m] whose circular rate is the reference rate of the laws."""
-        return self.radius
-
 
 @dataclass(frozen=True)
 class EllipticOrbit:
@@ -81,9 +77,6 @@ class EllipticOrbit:
     def rate(self, mu: float) -> float:
         """Mean motion ``sqrt(mu / a^3)`` [rad/s] of the initial orbit."""
         return math.sqrt(mu / self.semi_major_axis**3)
-
-    def reference_radius(self) -> float:
-        return self.semi_major_axis
 
     @classmethod
     def from_perigee_apogee(cls, mu: float, r_perigee: float, r_apogee: float, true_anomaly: float) -> "EllipticOrbit":

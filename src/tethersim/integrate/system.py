@@ -388,10 +388,6 @@ class PhaseSystem:
             return [float(value) for value in vector]  # SI already: x * 1 / 1 is x, bit for bit
         return [scaling.from_si(value, unit) for value, unit in zip(vector, self.parameters.units)]
 
-    def model_values(self, pars: Sequence[Any]) -> dict[str, Any]:
-        """The model block of a runtime-parameter vector, by name."""
-        return {name: pars[self._at[f"model.{name}"]] for name in self.model.names}
-
     # -- pieces of the right-hand side --------------------------------------------------
 
     def _model_pars(self, pars: Sequence[Any]) -> list[Any]:
