@@ -274,9 +274,25 @@ def _check_interval(law: Piece) -> None:
         raise LawError(f"{law.name}.duration = {law.duration!r} s: must be positive")
 
 
+class _TablePiece(TensionLaw):
+    """A law of one knot interval of a tabulated law: made by that law, never written in a
+    scenario file, and with no length of the tether among its values."""
+
+    @classmethod
+    def scenario_form(cls) -> ScenarioForm | None:
+        """None: a piece is made by a tabulated law, never written in a scenario file."""
+        return None
+
+    def length_scales(self) -> tuple[float, ...]:
+        """Nothing: the coefficients are those of a polynomial, not lengths the tether reaches
+        (all but the first are differences over the piece); the run's length scale comes
+        from its initial length and its ends."""
+        return ()
+
+
 @register_law
 @dataclass(frozen=True)
-class TimePolynomialTension(TensionLaw):
+class TimePolynomialTension(_TablePiece):
     """One piece of a tabulated tension: ``P = c0 + c1 s + c2 s^2 + c3 s^3`` [N].
 
     ``s = (phase_time - start) / duration`` runs from 0 to 1 over the piece.
@@ -306,11 +322,6 @@ class TimePolynomialTension(TensionLaw):
     name: ClassVar[str] = "time_polynomial_tension"
     can_change_sign: ClassVar[bool] = False
 
-    @classmethod
-    def scenario_form(cls) -> ScenarioForm | None:
-        """None: a piece is made by a tabulated law, never written in a scenario file."""
-        return None
-
     def __post_init__(self) -> None:
         super().__post_init__()
         _check_interval(self)
@@ -339,7 +350,7 @@ class TimePolynomialTension(TensionLaw):
 
 @register_law
 @dataclass(frozen=True)
-class TimePolynomialLength(TensionLaw):
+class TimePolynomialLength(_TablePiece):
     """One piece of a length programme: ``l_ref = c0 + c1 s + c2 s^2 + c3 s^3`` [m].
 
     ``s = (phase_time - start) / duration``; the law returns
@@ -364,17 +375,6 @@ class TimePolynomialLength(TensionLaw):
     c3: float = quantity("m")
     name: ClassVar[str] = "time_polynomial_length"
     kind: ClassVar[str] = "length"
-
-    @classmethod
-    def scenario_form(cls) -> ScenarioForm | None:
-        """None: a piece is made by a tabulated law, never written in a scenario file."""
-        return None
-
-    def length_scales(self) -> tuple[float, ...]:
-        """Nothing: the coefficients are those of a polynomial, not lengths the tether reaches
-        (all but the first are differences over the piece); the run's length scale comes
-        from its initial length and its ends."""
-        return ()
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -411,7 +411,7 @@ class TimePolynomialLength(TensionLaw):
 
 @register_law
 @dataclass(frozen=True)
-class TimePolynomialTracking(TensionLaw):
+class TimePolynomialTracking(_TablePiece):
     """One piece of a nominal programme.
 
     ``P = P_nom + m_star omega^2 [k_l (l - l_ref) + k_v (l_dot - l_dot_ref) / omega]`` with
@@ -445,17 +445,6 @@ class TimePolynomialTracking(TensionLaw):
     k_l: float = quantity("1")
     k_v: float = quantity("1")
     name: ClassVar[str] = "time_polynomial_tracking"
-
-    @classmethod
-    def scenario_form(cls) -> ScenarioForm | None:
-        """None: a piece is made by a tabulated law, never written in a scenario file."""
-        return None
-
-    def length_scales(self) -> tuple[float, ...]:
-        """Nothing: the coefficients are those of a polynomial, not lengths the tether reaches
-        (all but the first are differences over the piece); the run's length scale comes
-        from its initial length and its ends."""
-        return ()
 
     def __post_init__(self) -> None:
         super().__post_init__()

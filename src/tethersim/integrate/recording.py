@@ -20,37 +20,11 @@ import numpy as np
 __all__ = ["Constants", "RecordingNamespace", "Scaled", "constants_function", "literal"]
 
 
-class _Constant:
-    """A value computed from runtime parameters and numbers alone, recorded instead of compiled.
+class _Recorded:
+    """Arithmetic recorded by a recorder (:class:`Constants`): ``self op other``, and
+    ``other op self`` for the reflected methods, with constants, series and numbers."""
 
-    heyoka treats every subexpression as a Taylor series: ``2 * p0 / (p0 + p1)`` becomes
-    three series whose derivatives are all zero, and each product or quotient with them costs
-    work quadratic in the order at every step. While the integrator is built, the runtime
-    parameters are these objects: arithmetic among them (and numbers) is recorded, and a
-    value that meets the state or time becomes one new runtime parameter, computed in Python
-    before each propagation (:class:`Constants`). The compiled series then only sees
-    ``par * series``, which costs linear work.
-    """
-
-    __slots__ = ("recorder", "key", "name", "depends")
-
-    def __init__(self, recorder: Constants, key: tuple, name: str, depends: tuple[_Constant, ...]) -> None:
-        self.recorder = recorder
-        self.key = key
-        self.name = name
-        self.depends = depends
-
-    def __neg__(self) -> Any:
-        return self.recorder.record(("neg", self.key), f"-{self.name}", (self,))
-
-    def __pos__(self) -> Any:
-        return self
-
-    def __bool__(self) -> bool:
-        raise TypeError("a runtime parameter has no truth value while the integrator is built")
-
-    # Arithmetic with constants and numbers is recorded: ``self op other``, and ``other op self``
-    # for the reflected methods.
+    recorder: Any
 
     def __add__(self, other: Any) -> Any:
         return self.recorder.binary("+", self, other)
@@ -81,6 +55,37 @@ class _Constant:
 
     def __rpow__(self, other: Any) -> Any:
         return self.recorder.binary("**", other, self)
+
+
+class _Constant(_Recorded):
+    """A value computed from runtime parameters and numbers alone, recorded instead of compiled.
+
+    heyoka treats every subexpression as a Taylor series: ``2 * p0 / (p0 + p1)`` becomes
+    three series whose derivatives are all zero, and each product or quotient with them costs
+    work quadratic in the order at every step. While the integrator is built, the runtime
+    parameters are these objects: arithmetic among them (and numbers) is recorded, and a
+    value that meets the state or time becomes one new runtime parameter, computed in Python
+    before each propagation (:class:`Constants`). The compiled series then only sees
+    ``par * series``, which costs linear work.
+    """
+
+    __slots__ = ("recorder", "key", "name", "depends")
+
+    def __init__(self, recorder: Constants, key: tuple, name: str, depends: tuple[_Constant, ...]) -> None:
+        self.recorder = recorder
+        self.key = key
+        self.name = name
+        self.depends = depends
+
+    def __neg__(self) -> Any:
+        return self.recorder.record(("neg", self.key), f"-{self.name}", (self,))
+
+    def __pos__(self) -> Any:
+        return self
+
+    def __bool__(self) -> bool:
+        raise TypeError("a runtime parameter has no truth value while the integrator is built")
+
 
 
 #: Functions of the namespace that are recorded when all their arguments are constants.
@@ -299,7 +304,7 @@ class RecordingNamespace:
         return call
 
 
-class Scaled:
+class Scaled(_Recorded):
     """A heyoka expression times a coefficient (a number or a :class:`_Constant`), while the
     integrator is built.
 
@@ -327,38 +332,6 @@ class Scaled:
     def __bool__(self) -> bool:
         raise TypeError("a series has no truth value while the integrator is built")
 
-    # Arithmetic with series, constants and numbers is recorded: ``self op other``, and
-    # ``other op self`` for the reflected methods.
-
-    def __add__(self, other: Any) -> Any:
-        return self.recorder.binary("+", self, other)
-
-    def __radd__(self, other: Any) -> Any:
-        return self.recorder.binary("+", other, self)
-
-    def __sub__(self, other: Any) -> Any:
-        return self.recorder.binary("-", self, other)
-
-    def __rsub__(self, other: Any) -> Any:
-        return self.recorder.binary("-", other, self)
-
-    def __mul__(self, other: Any) -> Any:
-        return self.recorder.binary("*", self, other)
-
-    def __rmul__(self, other: Any) -> Any:
-        return self.recorder.binary("*", other, self)
-
-    def __truediv__(self, other: Any) -> Any:
-        return self.recorder.binary("/", self, other)
-
-    def __rtruediv__(self, other: Any) -> Any:
-        return self.recorder.binary("/", other, self)
-
-    def __pow__(self, other: Any) -> Any:
-        return self.recorder.binary("**", self, other)
-
-    def __rpow__(self, other: Any) -> Any:
-        return self.recorder.binary("**", other, self)
 
 
 def _is_constant_like(value: Any) -> bool:
