@@ -176,15 +176,16 @@ def _phase_description(phase: Any) -> dict[str, Any]:
     return {"name": phase.name, "law": name, "law_parameters": parameters, "ends": ends}
 
 
-def _controller_values(controller: Any) -> dict[str, Any]:
-    """``{field: {"value", "units"}}`` of an attitude controller (``{}`` without one)."""
-    if controller is None:
+def _laid_out_values(obj: Any) -> dict[str, Any]:
+    """``{field: {"value", "units"}}`` of a controller or the deployer, from its layout (the
+    units its fields declare); ``{}`` for ``None``."""
+    if obj is None:
         return {}
-    return {name: {"value": value, "units": udunits(unit)}
-            for name, value, unit in zip(controller.parameter_names(), controller.values(), controller.units)}
+    layout = obj.layout()
+    return {name: {"value": float(value), "units": unit}
+            for name, unit, value in zip(layout.names, layout.units, obj.values())}
 
 
-_DEPLOYER_UNITS = {"floor_tension": "N", "floor_rate_coefficient": "N s2 m-2", "maximum_braking": "N"}
 _ORBIT_UNITS = {"radius": "m", "r": "m", "r_dot": "m s-1", "theta": "rad", "theta_dot": "rad s-1", "semi_major_axis": "m"}
 _INITIAL_UNITS = {name: units for name, (units, _) in STATE_METADATA.items()}
 
@@ -230,9 +231,9 @@ def _provenance(
         "phases": json.dumps([_phase_description(phase) for phase in (problem.phases or problem.phase_list())]),
         "phase_names": json.dumps(list(trajectory.phase_names)),
         "tension_reference": problem.tension_reference,
-        "deployer": json.dumps(_dataclass_values(problem.deployer, _DEPLOYER_UNITS) if problem.deployer else None),
+        "deployer": json.dumps(_laid_out_values(problem.deployer) if problem.deployer else None),
         "attitude_control": problem.attitude.name if problem.attitude is not None else "none",
-        "attitude_parameters": json.dumps(_controller_values(problem.attitude)),
+        "attitude_parameters": json.dumps(_laid_out_values(problem.attitude)),
         "law_after_target": after_name,
         "law_after_target_parameters": json.dumps(after_parameters),
         "on_target": problem.events.on_target,
