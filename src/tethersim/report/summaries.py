@@ -142,7 +142,7 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
         "duration_s": float(time[-1] - time[0]) if time.size else 0.0,
         "duration_orbits": float(time_orbits[-1] - time_orbits[0]) if time.size else 0.0,
         "n_samples": int(time.size),
-        "n_events": len(events_of(ds)),
+        "n_events": len(events),
         "final_length_m": float(finite_length[-1]) if finite_length.size else math.nan,
         "max_abs_phi_deg": math.degrees(max_phi),
         "max_abs_phi_time_orbits": max_phi_time,
