@@ -112,11 +112,12 @@ def _scenario_error_type() -> type[BaseException] | None:
 
 def _bad_input_types() -> tuple[type[BaseException], ...]:
     from tethersim.control.tension import LawError
+    from tethersim.integrate.cache import CacheError
     from tethersim.integrate.problem import ProblemError
     from tethersim.io.files import ResultFileError
     from tethersim.model.parameters import ParameterError
 
-    return (InputError, ProblemError, ParameterError, LawError, ResultFileError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
+    return (InputError, ProblemError, ParameterError, LawError, CacheError, ResultFileError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
 
 
 def _one_line(text: str) -> str:

@@ -1,5 +1,6 @@
 """Integration: problems, the two engines and the run driver (plain floats, SI units)."""
 
+from tethersim.integrate.cache import CacheError
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, cache_directory, cache_limit
 from tethersim.integrate.problem import (
     CircularOrbit,
@@ -18,6 +19,7 @@ from tethersim.integrate.problem import (
 from tethersim.integrate.run import run
 
 __all__ = [
+    "CacheError",
     "CircularOrbit",
     "EllipticOrbit",
     "Event",

@@ -18,8 +18,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import math
-import os
-import pickle
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +26,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from tethersim.integrate.cache import (
+    DEFAULT_CACHE_LIMIT_MB,
+    DiskCache,
+    cache_directory,
+    cache_limit,
+    host_identity,
+)
 from tethersim.integrate.recording import Constants, constants_function
 from tethersim.integrate.system import DEMAND_EVENTS, PhaseSystem
 from tethersim.model.layout import Layout
@@ -61,18 +66,6 @@ class SegmentResult:
     n_steps: int
 
 
-def cache_directory() -> Path:
-    """Folder of the on-disk cache of compiled integrators.
-
-    ``$TETHERSIM_CACHE_DIR``, else ``$XDG_CACHE_HOME/tethersim``, else ``~/.cache/tethersim``.
-    """
-    explicit = os.environ.get("TETHERSIM_CACHE_DIR")
-    if explicit:
-        return Path(explicit)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "tethersim"
-
-
 @functools.cache
 def _source_fingerprint() -> str:
     """Hash of heyoka's version and of the sources that define the compiled right-hand side
@@ -87,50 +80,6 @@ def _source_fingerprint() -> str:
     for f in files:
         digest.update(f.read_bytes())
     return digest.hexdigest()[:16]
-
-
-#: Size the on-disk cache is kept under unless ``$TETHERSIM_CACHE_MAX_MB`` says otherwise [MiB]
-#: (an entry is 0.5-1 MiB; the speed benchmark's tolerance scan writes 64).
-DEFAULT_CACHE_LIMIT_MB = 512
-
-
-def cache_limit() -> int:
-    """Bytes the on-disk cache is kept under: ``$TETHERSIM_CACHE_MAX_MB`` MiB, else
-    :data:`DEFAULT_CACHE_LIMIT_MB`; the least recently used entries are deleted first."""
-    text = os.environ.get("TETHERSIM_CACHE_MAX_MB")
-    if text is None or not text.strip():
-        return DEFAULT_CACHE_LIMIT_MB * 2**20
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0.0):
-        raise ValueError(f"TETHERSIM_CACHE_MAX_MB = {text!r}: expected a size in MiB, at least 0")
-    return int(value * 2**20)
-
-
-def _prune_cache(folder: Path, keep: Path, limit: int) -> None:
-    """Delete cached integrators compiled from other sources (another tethersim or heyoka),
-    then the least recently used ones (oldest modification time; a disk hit renews it) until
-    the folder holds at most ``limit`` bytes, never ``keep`` (the entry just written)."""
-    current = f"heyoka-{_source_fingerprint()}-"
-    entries = []
-    for entry in folder.glob("heyoka-*.pickle"):
-        if not entry.name.startswith(current):
-            entry.unlink(missing_ok=True)
-            continue
-        try:
-            status = entry.stat()
-        except OSError:
-            continue
-        entries.append((status.st_mtime, status.st_size, entry))
-    total = sum(size for _, size, _ in entries)
-    for _, size, entry in sorted(entries):
-        if total <= limit:
-            break
-        if entry != keep:
-            entry.unlink(missing_ok=True)
-            total -= size
 
 
 @dataclass
@@ -212,8 +161,8 @@ class HeyokaEngine:
         signature = (system.formulation, system.form, system.signature(), n_pars, self.tolerance)
         key = self._keys.get(signature)
         if key is None:
-            text = "|".join([_source_fingerprint(), system.formulation, system.form, repr(system.signature()),
-                             str(n_pars), repr(self.tolerance)])
+            text = "|".join([_source_fingerprint(), host_identity(), system.formulation, system.form,
+                             repr(system.signature()), str(n_pars), repr(self.tolerance)])
             key = self._keys[signature] = hashlib.sha256(text.encode()).hexdigest()[:24]
         return key
 
@@ -226,27 +175,16 @@ class HeyokaEngine:
         compiled = self._memory.get(key)
         if compiled is not None:
             return compiled
-        path = cache_directory() / f"heyoka-{_source_fingerprint()}-{key}.pickle"
-        limit = cache_limit()
-        if path.exists():
-            try:
-                compiled = pickle.loads(path.read_bytes())
-                if not isinstance(compiled, _Compiled):
-                    compiled = None
-                else:
-                    os.utime(path)  # recently used: the last to be pruned
-            except Exception:  # a corrupt or incompatible cache entry is rebuilt
-                compiled = None
+        disk = DiskCache.open()  # checks the folder and the environment (CacheError)
+        name = f"heyoka-{_source_fingerprint()}-{key}.pickle"
+        if disk is not None:
+            loaded = disk.load(name)
+            if isinstance(loaded, _Compiled):
+                compiled = loaded
         if compiled is None:
             compiled = self._compile(system, n_pars)
-            try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                tmp = path.with_suffix(f".{os.getpid()}.tmp")
-                tmp.write_bytes(pickle.dumps(compiled))
-                tmp.replace(path)
-                _prune_cache(path.parent, path, limit)
-            except OSError:
-                pass  # caching is an optimisation; a read-only home is not an error
+            if disk is not None:
+                disk.store(name, compiled, current=f"heyoka-{_source_fingerprint()}-")
         self._memory[key] = compiled
         return compiled
 

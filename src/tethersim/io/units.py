@@ -31,7 +31,7 @@ from typing import cast
 
 import pint
 
-from tethersim.integrate.engines import cache_directory
+from tethersim.integrate.cache import cache_subfolder
 
 __all__ = ["DIMENSIONLESS", "UnitError", "unit_description", "registry", "to_si"]
 
@@ -76,7 +76,8 @@ def registry() -> pint.UnitRegistry:
     process's registry to about 0.05 s. A cache that cannot be used falls back to parsing.
     """
     try:
-        return pint.UnitRegistry(cache_folder=cache_directory() / "pint")
+        folder = cache_subfolder("pint")  # pint's cache is pickles too: only in a checked folder
+        return pint.UnitRegistry(cache_folder=folder) if folder is not None else pint.UnitRegistry()
     except Exception:  # noqa: BLE001 - any failure of the cache: parse the definitions instead
         return pint.UnitRegistry()
 
