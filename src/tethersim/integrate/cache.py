@@ -139,8 +139,11 @@ def _check_owned(path: Path, status: os.stat_result, what: str) -> None:
 
 def _checked_folder(folder: Path, what: str) -> Path | None:
     try:
-        _make_folders(folder)
-        status = os.stat(folder)
+        try:
+            status = os.stat(folder)
+        except FileNotFoundError:
+            _make_folders(folder)
+            status = os.stat(folder)
     except NotADirectoryError:
         raise CacheError(f"{what} {folder} ({_origin()}): a part of the path is a file, not a folder: "
                          f"{_advice()}") from None
