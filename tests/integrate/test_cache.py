@@ -296,6 +296,24 @@ def test_a_damaged_key_is_replaced_by_a_new_one(filled, folder, caplog) -> None:
     assert len(disk.key) == 32 and (folder / "mac.key").read_bytes() == disk.key
 
 
+def test_a_key_made_meanwhile_by_another_process_is_the_one_used(folder) -> None:
+    from tethersim.integrate.cache import _new_key
+
+    checked_cache_directory()
+    (folder / "mac.key").write_bytes(b"o" * 32)
+    os.chmod(folder / "mac.key", 0o600)
+    assert _new_key(folder, replace=False) == b"o" * 32
+
+
+def test_a_key_is_made_on_a_file_system_without_hard_links(folder, monkeypatch) -> None:
+    def no_link(source, target):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "link", no_link)
+    disk = DiskCache.open()
+    assert (folder / "mac.key").read_bytes() == disk.key
+
+
 def test_a_folder_that_cannot_be_created_means_no_disk_cache(tmp_path, monkeypatch) -> None:
     def refused(path, mode=0o777):
         raise PermissionError(13, "Permission denied", str(path))

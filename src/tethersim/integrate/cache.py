@@ -232,9 +232,11 @@ def _new_key(folder: Path, replace: bool) -> bytes:
             os.replace(temporary, path)
             return key
         try:
-            os.link(temporary, path)
+            os.link(temporary, path)  # fails if another process has made the key meanwhile
         except FileExistsError:
             return _read_key(folder, create=False)
+        except OSError:  # a file system without hard links: the last of two racing writers wins
+            os.replace(temporary, path)
         return key
     finally:
         Path(temporary).unlink(missing_ok=True)
