@@ -7,23 +7,26 @@ of Aslanov & Stratilatov (2008) with its errors corrected (see ``docs/model.md``
 >>> scenario = tethersim.Scenario.from_toml("examples/demo.toml")   # doctest: +SKIP
 >>> result = tethersim.simulate(scenario)                             # doctest: +SKIP
 
-The top-level names are imported lazily, so that ``import tethersim.model`` stays light.
+The top-level names, ``__version__`` included, are made on first use, so that ``import
+tethersim.model`` stays light and the command's entry point (:mod:`tethersim.console`) installs
+its signal handlers within milliseconds of the start.
 """
 
 from __future__ import annotations
 
-from importlib import metadata as _metadata
 from typing import Any
-
-try:
-    __version__ = _metadata.version("tethersim")
-except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
 
 __all__ = ["Scenario", "ScenarioError", "__version__", "simulate"]
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        from importlib import metadata
+
+        try:
+            return metadata.version("tethersim")
+        except metadata.PackageNotFoundError:  # running from a source tree that is not installed
+            return "0.0.0+unknown"
     if name in ("Scenario", "ScenarioError"):
         from tethersim.io import scenario
 

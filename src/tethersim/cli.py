@@ -23,18 +23,24 @@ Exit codes
     ``run`` only: the run ended early in a failure status (slack tether, spent spacecraft mass, non-finite state,
     step limit, integrator failure). The result is still written: failure is data.
 2
-    Bad input: an invalid scenario (every error is printed, one a line), a missing file, an
-    output folder that does not exist, wrong options.
+    Bad input: an invalid scenario (every error is printed, one a line, the first
+    ``MAX_REPORTED_ERRORS`` of them), a missing or unreadable file, an output that cannot be
+    written (checked before the run: its folder, its permissions, outputs that name the same
+    file or an input), wrong options.
 3
     Anything else went wrong (a bug, a full disk, ...).
 4
     ``run`` of a return scenario (``[release]`` and ``[capsule]``) only: the deployment ended as
     intended but the capsule did not land (it skipped out, stayed in orbit, ran out of time),
     or the end body was never released. The result is still written.
+130, 143
+    Interrupted by Ctrl-C (SIGINT) or terminated by SIGTERM, at any moment (imports included):
+    one line ``error: interrupted``; no output is replaced or left half-written.
 
 Errors are one line ``error: <message>`` on standard error; add ``--debug`` (before or
 after the command) to see the traceback. Outputs are written to a temporary file and
 renamed into place, so an existing file is never replaced by a partial one.
+``tethersim --version`` prints the installed version.
 """
 
 from __future__ import annotations
@@ -53,6 +59,8 @@ from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
+from tethersim.io import interrupts
+
 if TYPE_CHECKING:
     from rich.progress import Progress, TaskID
 
@@ -63,6 +71,10 @@ EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 EXIT_NOT_LANDED = 4
+EXIT_INTERRUPTED = interrupts.INTERRUPTED
+
+#: Characters of a value from the input (a scenario's name) echoed before it is cut short.
+ECHO_LIMIT = 80
 
 #: Seconds a run must last before the progress bar appears.
 PROGRESS_DELAY = 1.0
@@ -71,7 +83,7 @@ app = typer.Typer(
     name="tethersim",
     help="Simulate a spacecraft, a heavy tether of variable length and an end body in orbit.",
     epilog="Exit codes: 0 ok, 1 the run ended in a failure status (result written), 2 bad input, 3 other errors, "
-    "4 a return whose capsule did not land (result written).",
+    "4 a return whose capsule did not land (result written), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -92,8 +104,19 @@ class InputError(ValueError):
 DebugOption = Annotated[bool, typer.Option("--debug", help="Show the traceback of an error.")]
 
 
+def _print_version(requested: bool) -> None:
+    if requested:
+        typer.echo(f"tethersim {_distribution_version('tethersim')}")
+        raise typer.Exit(EXIT_OK)
+
+
 @app.callback()
-def _root(ctx: typer.Context, debug: DebugOption = False) -> None:
+def _root(
+    ctx: typer.Context,
+    debug: DebugOption = False,
+    version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
+                                          help="Print the version of tethersim and exit.")] = False,
+) -> None:
     """Simulate a spacecraft, a heavy tether of variable length and an end body in orbit."""
     ctx.obj = {"debug": debug}
 
@@ -113,10 +136,11 @@ def _scenario_error_type() -> type[BaseException] | None:
 def _bad_input_types() -> tuple[type[BaseException], ...]:
     from tethersim.control.tension import LawError
     from tethersim.integrate.problem import ProblemError
-    from tethersim.io.files import ResultFileError
+    from tethersim.io.files import OutputError, ResultFileError
     from tethersim.model.parameters import ParameterError
 
-    return (InputError, ProblemError, ParameterError, LawError, ResultFileError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
+    return (InputError, OutputError, ProblemError, ParameterError, LawError, ResultFileError, FileNotFoundError,
+            IsADirectoryError, NotADirectoryError)
 
 
 def _one_line(text: str) -> str:
@@ -127,29 +151,44 @@ def _echo_error(message: str) -> None:
     typer.echo(f"error: {message}", err=True)
 
 
+def _shown(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text``, or its first ``limit`` characters, an ellipsis and its length."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
 @contextmanager
 def _reported_errors(debug: bool, scenario: Path | None = None) -> Iterator[None]:
     """Turn an exception into ``error: ...`` lines on stderr and an exit code.
 
-    ``typer.Exit`` passes through. The traceback is printed only when ``debug`` is set.
+    ``typer.Exit`` passes through. The traceback is printed only when ``debug`` is set. An
+    interrupt (Ctrl-C, SIGTERM), or any error after one (a half-done import of heyoka raises
+    ``ImportError``), is one line and exit status 130 (143).
     """
     try:
         yield
+        interrupts.check()  # an interrupt a library swallowed (raised in a destructor, say)
     except (typer.Exit, typer.Abort):
         raise
     except KeyboardInterrupt:
-        _echo_error("interrupted")
-        raise typer.Exit(130) from None
+        interrupts.report(_echo_error)
+        raise typer.Exit(interrupts.exit_code()) from None
     except Exception as exc:  # noqa: BLE001 - the one place where every error is reported
+        if interrupts.received() is not None:
+            interrupts.report(_echo_error)
+            raise typer.Exit(interrupts.exit_code()) from None
         if debug:
             typer.echo(traceback.format_exc().rstrip(), err=True)
         scenario_error = _scenario_error_type()
         if scenario_error is not None and isinstance(exc, scenario_error):
             errors = [str(e) for e in getattr(exc, "errors", [])] or [str(exc)]
+            omitted = int(getattr(exc, "omitted", 0))
+            count = len(errors) + omitted
             where = f"{scenario} is not a valid scenario" if scenario is not None else "invalid scenario"
-            _echo_error(f"{where} ({len(errors)} problem{'s' if len(errors) != 1 else ''}):")
+            _echo_error(f"{where} ({count} problem{'s' if count != 1 else ''}):")
             for line in errors:
                 typer.echo(f"  {line}", err=True)
+            if omitted:
+                typer.echo(f"  ... and {omitted} more", err=True)
             raise typer.Exit(EXIT_BAD_INPUT) from None
         if isinstance(exc, _bad_input_types()):
             _echo_error(_one_line(str(exc)) or type(exc).__name__)
@@ -163,7 +202,9 @@ def _reported_errors(debug: bool, scenario: Path | None = None) -> Iterator[None
 
 def _load_scenario(path: Path) -> Any:
     """The scenario of ``path``, checked down to the Problem (raises ScenarioError and kin)."""
-    if not path.is_file():
+    if path.is_dir():
+        raise InputError(f"{path} is a folder, not a scenario file")
+    if not path.exists():
         raise InputError(f"scenario file not found: {path}")
     from tethersim.io.scenario import Scenario
 
@@ -172,15 +213,29 @@ def _load_scenario(path: Path) -> Any:
     return scenario
 
 
-def _check_output(path: Path, scenario: Path, what: str) -> None:
-    """Refuse an output that cannot be written, before a long run rather than after it."""
-    folder = path.parent
-    if not folder.is_dir():
-        raise InputError(f"{what} {path}: the folder {folder} does not exist")
-    if path.is_dir():
-        raise InputError(f"{what} {path} is a folder; give a file name")
-    if path.exists() and path.resolve() == scenario.resolve():
-        raise InputError(f"{what} {path} is the scenario file itself")
+def _run_outputs(loaded: Any, output: Path, csv: Path | None, plots: Path | None) -> list[Any]:
+    """The outputs of ``run``, for :func:`tethersim.io.files.check_outputs`."""
+    from tethersim.io.files import Output
+    from tethersim.plot import FIGURE_NAMES
+
+    outputs = [Output("output", output)]
+    if csv is not None:
+        outputs.append(Output("CSV output", csv))
+        if getattr(loaded, "capsule", None) is not None:  # a return: the capsule's flight beside it
+            outputs.append(Output("capsule CSV output", _capsule_csv(csv)))
+    if plots is not None:
+        outputs.append(Output("figure folder", plots, files=FIGURE_NAMES))
+    return outputs
+
+
+def _capsule_csv(csv: Path) -> Path:
+    return csv.with_name(f"{csv.stem}_capsule{csv.suffix}")
+
+
+def _scenario_inputs(path: Path, loaded: Any) -> list[tuple[str, Path]]:
+    """The scenario file and the files it reads (a tabulated law's history)."""
+    files = getattr(loaded, "input_files", None)
+    return [("the scenario file", path)] + [("the file read by the scenario", f) for f in (files() if files else [])]
 
 
 class _ProgressBar:
@@ -197,6 +252,7 @@ class _ProgressBar:
         self._task: TaskID | None = None
 
     def __call__(self, fraction: float) -> None:
+        interrupts.check()  # called on every step of the integration: a swallowed interrupt stops it
         if not self.enabled:
             return
         if self._progress is None:
@@ -232,10 +288,9 @@ def run(
     """Run a scenario, write its result and print a summary."""
     with _reported_errors(_debug_requested(ctx, debug), scenario):
         loaded = _load_scenario(scenario)
-        _check_output(output, scenario, "output")
-        if csv is not None:
-            _check_output(csv, scenario, "CSV output")
-        from tethersim.io.files import write_csv, write_netcdf
+        from tethersim.io.files import check_outputs, write_csv, write_netcdf
+
+        check_outputs(_run_outputs(loaded, output, csv, plots), _scenario_inputs(scenario, loaded))
         from tethersim.io.mission_dataset import is_return
         from tethersim.report.summaries import format_mission_summary, format_summary
         from tethersim.simulation import simulate
@@ -245,11 +300,12 @@ def run(
             ds = simulate(loaded, engine=None if engine is None else engine.value, progress=bar, spectra=True)
         finally:
             bar.close()
+        interrupts.check()
         written = [write_netcdf(ds, output)]
         if csv is not None:
             written.append(write_csv(ds, csv))
             if is_return(ds) and "capsule_time" in ds.dims:  # the capsule's flight beside the deployment
-                written.append(write_csv(ds, csv.with_name(f"{csv.stem}_capsule{csv.suffix}"), "capsule_time"))
+                written.append(write_csv(ds, _capsule_csv(csv), "capsule_time"))
         if plots is not None:
             from tethersim.plot import plot_result
 
@@ -282,7 +338,7 @@ def validate(
     """Check a scenario file without running it: print "ok: NAME" or every error."""
     with _reported_errors(_debug_requested(ctx, debug), scenario):
         loaded = _load_scenario(scenario)
-        typer.echo(f"ok: {loaded.name}")
+        typer.echo(f"ok: {_shown(str(loaded.name))}")
 
 
 @app.command()
@@ -294,9 +350,10 @@ def plot(
 ) -> None:
     """Write the figures of a result file."""
     with _reported_errors(_debug_requested(ctx, debug)):
-        from tethersim.io.files import read_result
-        from tethersim.plot import plot_result
+        from tethersim.io.files import Output, check_outputs, read_result
+        from tethersim.plot import FIGURE_NAMES, plot_result
 
+        check_outputs([Output("figure folder", out_dir, files=FIGURE_NAMES)], [("the result file", result)])
         for path in plot_result(read_result(result), out_dir):
             typer.echo(f"wrote {path}")
 
@@ -312,15 +369,20 @@ def compare(
 ) -> None:
     """Plot variables of several results on common axes (labels: the scenario names)."""
     with _reported_errors(_debug_requested(ctx, debug)):
-        from tethersim.io.files import read_result
-        from tethersim.plot.comparison import write_comparison
+        from tethersim.io.files import Output, check_outputs, read_result
+        from tethersim.plot.comparison import comparable, write_comparison
 
+        check_outputs([Output("output", output)], [("the result file", path) for path in results])
         datasets = [read_result(path) for path in results]
         labels = [str(ds.attrs.get("scenario_name", path.stem)) for ds, path in zip(datasets, results)]
         for ds, path in zip(datasets, results):
-            missing = [name for name in variable if name not in ds]
+            missing = [_shown(name) for name in variable if name not in ds]
             if missing:
                 raise InputError(f"{path} has no variable {', '.join(missing)}")
+            for name in variable:
+                reason = comparable(ds, name)
+                if reason:
+                    raise InputError(f"{path}: cannot compare {name}: {reason}")
         typer.echo(f"wrote {write_comparison(datasets, labels, list(variable), output)}")
 
 
@@ -367,8 +429,27 @@ def info(ctx: typer.Context, debug: DebugOption = False) -> None:
 
 
 def main() -> None:
-    """Entry point of the ``tethersim`` command."""
-    app(prog_name="tethersim")
+    """Run the command line (``tethersim.console.main`` installs the signal handlers first).
+
+    Raises
+    ------
+    SystemExit
+        Always, with the exit status; after a signal, ``128 + its number`` whatever the
+        command did, and one line ``error: interrupted`` unless it was printed already.
+    """
+    interrupted = False
+    try:
+        app(prog_name="tethersim")
+        code: Any = EXIT_OK
+    except SystemExit as exc:
+        code = exc.code
+    except KeyboardInterrupt:  # outside the commands and typer's own handling of it
+        code, interrupted = EXIT_INTERRUPTED, True
+    if interrupted or interrupts.received() is not None:
+        interrupts.mute()
+        interrupts.report(_echo_error)
+        code = interrupts.exit_code()
+    sys.exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

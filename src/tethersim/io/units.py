@@ -18,7 +18,10 @@ exactly where an angle is expected: ``"0.5 deg/s"`` and ``"1 rpm"`` are angular 
 ``"2 Hz"`` is not (a cycle is 2 pi rad; write what you mean).
 
 Not accepted: booleans, NaN and infinities (as numbers or as strings such as ``"nan m"``),
-a unit without a number (``"km"``), arithmetic (``"3*60 s"``) and decimal commas (``"1,5 m"``).
+a unit without a number (``"km"``), arithmetic (``"3*60 s"``, ``"1 m + 0.2 m"``: a ``+`` or
+``-`` is refused unless it is the sign of the number or of an exponent, ``"1 s^-1"``),
+characters that are not part of a unit (``;``, ``,``, ``!``, ...), decimal commas
+(``"1,5 m"``) and strings longer than :data:`MAX_QUANTITY_LENGTH` characters.
 """
 
 from __future__ import annotations
@@ -26,7 +29,6 @@ from __future__ import annotations
 import functools
 import math
 import re
-import tokenize
 from typing import cast
 
 import pint
@@ -43,8 +45,19 @@ _QUANTITY_TEXT = re.compile(
     re.IGNORECASE | re.VERBOSE,
 )
 
-#: What pint's unit parser raises on malformed input (it has no single error class).
-_PARSE_ERRORS = (pint.PintError, ValueError, AssertionError, AttributeError, SyntaxError, tokenize.TokenError)
+#: What pint's unit parser raises on malformed input, with a message worth showing (others
+#: are as likely: TypeError, ZeroDivisionError, OverflowError, ...; they are all refused).
+_READABLE_PARSE_ERRORS = (pint.PintError, ValueError)
+
+#: Longest quantity string read: a number and a unit are far shorter [characters].
+MAX_QUANTITY_LENGTH = 100
+
+#: The characters of a unit: names (letters, digits, ``_``, ``°``, ``µ``...), spaces, ``*``, ``/``,
+#: ``^``, parentheses, ``.`` and ``%``; and ``-`` for the sign of an exponent.
+_UNIT_CHARACTERS = re.compile(r"[\w\s%°.*/^()-]*")
+
+#: A ``-`` that is not the sign of an exponent (``s^-1``, ``s**-1``, ``s^(-1)``): arithmetic.
+_ARITHMETIC_SIGN = re.compile(r"\+|(?<!\^)(?<!\*\*)(?<!\^\()(?<!\*\*\()-")
 
 #: The name of the dimensionless unit in field declarations (as in ``TensionLaw.units``).
 DIMENSIONLESS = "1"
@@ -148,26 +161,41 @@ def _as_float(number: int | float) -> float:
 
 def _convert_text(text: str, unit: str) -> float:
     """Parse ``"<number> <unit>"`` and convert it to ``unit``."""
+    if len(text) > MAX_QUANTITY_LENGTH:
+        raise UnitError(text, f"{len(text)} characters; a quantity is a number and a unit, at most "
+                              f"{MAX_QUANTITY_LENGTH} characters, such as '{_example(unit)}'")
     match = _QUANTITY_TEXT.fullmatch(text)
     if match is None:
         raise UnitError(text, f"cannot be read as a number followed by a unit, such as '{_example(unit)}'")
     number = float(match["number"])
+    given_text = match["unit"]
+    if _ARITHMETIC_SIGN.search(given_text):
+        raise UnitError(text, f"arithmetic is not accepted; write one number and its unit, such as "
+                              f"'{_example(unit)}' (a '-' in a unit is only the sign of an exponent, as in 's^-1')")
+    stray = _UNIT_CHARACTERS.sub("", given_text)
+    if stray:
+        raise UnitError(text, f"cannot parse the unit {given_text!r} (the character {stray[0]!r} is not part of a unit)")
     try:
-        given_unit = registry().parse_units(match["unit"])
-    except _PARSE_ERRORS as exc:
-        readable = isinstance(exc, (pint.PintError, ValueError)) and str(exc)
-        detail = str(exc) if readable else "malformed unit expression"
-        raise UnitError(text, f"cannot parse the unit {match['unit']!r} ({detail})") from None
+        given_unit = registry().parse_units(given_text)
+    except Exception as exc:  # noqa: BLE001 - pint's parser of free text fails in many ways: all are refused
+        detail = str(exc) if isinstance(exc, _READABLE_PARSE_ERRORS) and str(exc) else "malformed unit expression"
+        raise UnitError(text, f"cannot parse the unit {given_text!r} ({detail})") from None
     target_unit = registry().parse_units("" if unit == DIMENSIONLESS else unit)
-    given_angle, target_angle = _angle_power(given_unit), _angle_power(target_unit)
-    if given_angle != target_angle:
-        problem = "lacks an angle unit (such as rad or deg)" if target_angle else "carries an angle unit"
-        raise UnitError(text, f"{problem}; expected {unit_description(unit)}")
     try:
+        given_angle, target_angle = _angle_power(given_unit), _angle_power(target_unit)
+        if given_angle != target_angle:
+            problem = "lacks an angle unit (such as rad or deg)" if target_angle else "carries an angle unit"
+            raise UnitError(text, f"{problem}; expected {unit_description(unit)}")
         return float(registry().Quantity(number, given_unit).m_as(target_unit))
     except pint.DimensionalityError:
         dimensionality = registry().get_dimensionality(given_unit)
         raise UnitError(text, f"has dimension {dimensionality}; expected {unit_description(unit)}") from None
+    except (ArithmeticError, TypeError, ValueError) as exc:
+        if isinstance(exc, UnitError):
+            raise
+        # pint's arithmetic on absurd units (km^1000 overflows, powers that are not numbers)
+        raise UnitError(text, f"cannot convert the unit {given_text!r} to {unit} ({type(exc).__name__}); "
+                              f"expected {unit_description(unit)}") from None
 
 
 def _angle_power(unit: pint.Unit) -> int:

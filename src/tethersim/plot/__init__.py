@@ -28,7 +28,14 @@ from tethersim.plot.deployment import (
 )
 from tethersim.plot.mission import RETURN_FIGURES
 
-__all__ = ["plot_result"]
+__all__ = ["FIGURE_NAMES", "plot_result"]
+
+#: The figures of :func:`plot_result`: always, with the orbital-frame positions, with the control variables.
+_DEPLOYMENT_FIGURES = (("time_histories", time_histories_figure), ("phase_portraits", phase_portraits_figure),
+                       ("orbital_frame", orbital_frame_figure), ("spacecraft_response", control_figure))
+
+#: Every file name :func:`plot_result` may write (without a prefix); those of one result are among them.
+FIGURE_NAMES = tuple(f"{stem}.png" for stem, _ in (*_DEPLOYMENT_FIGURES, *RETURN_FIGURES))
 
 
 def plot_result(ds: xr.Dataset, out_dir: str | os.PathLike[str], *, prefix: str = "") -> list[Path]:
@@ -53,11 +60,12 @@ def plot_result(ds: xr.Dataset, out_dir: str | os.PathLike[str], *, prefix: str 
     """
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    builders = [("time_histories", time_histories_figure), ("phase_portraits", phase_portraits_figure)]
+    always, orbital_frame, control = _DEPLOYMENT_FIGURES[:2], _DEPLOYMENT_FIGURES[2], _DEPLOYMENT_FIGURES[3]
+    builders = list(always)
     if all(name in ds for name in ORBITAL_FRAME_VARIABLES):
-        builders.append(("orbital_frame", orbital_frame_figure))
+        builders.append(orbital_frame)
     if all(name in ds for name in CONTROL_VARIABLES):
-        builders.append(("spacecraft_response", control_figure))
+        builders.append(control)
     if is_return(ds):
         builders += RETURN_FIGURES
     return [write_figure(build(ds), folder / f"{prefix}{stem}.png") for stem, build in builders]

@@ -12,22 +12,60 @@ from matplotlib.figure import Figure
 
 from tethersim.plot.common import new_figure, write_figure
 
-__all__ = ["comparison_figure", "write_comparison"]
+__all__ = ["comparable", "comparison_figure", "write_comparison"]
 
 
 #: How :func:`comparison_figure` shows a variable: scale to the plotted unit, and the axis label.
 _COMPARED = {"rad": (math.degrees(1.0), "deg"), "rad s-1": (math.degrees(1.0), "deg/s"), "m": (1e-3, "km")}
 
+#: The abscissa of the variables on each dimension of a result: the variable, its scale, the label.
+_ABSCISSAE = {
+    "time": ("time_orbits", 1.0, "time [orbits]"),
+    "capsule_time": ("capsule_flight_time", 1.0 / 60.0, "time after the release [min]"),
+}
+
+
+def comparable(ds: xr.Dataset, name: str) -> str:
+    """Why the variable ``name`` of ``ds`` cannot be compared, or ``""`` if it can.
+
+    A variable can be compared if it holds numbers along one dimension that has a coordinate
+    (``time``, a return's ``capsule_time``, the spectra's ``frequency``, ...).
+    """
+    variable = ds[name]
+    if variable.ndim != 1:
+        shape = "it is a single value" if variable.ndim == 0 else f"it is on the dimensions {', '.join(map(str, variable.dims))}"
+        return f"{shape}; compare plots variables along one dimension (time, capsule_time, frequency)"
+    if variable.dtype.kind not in "biuf":
+        return f"its values are not numbers (dtype {variable.dtype})"
+    dimension = str(variable.dims[0])
+    if dimension not in _ABSCISSAE and dimension not in ds.coords:
+        return f"its dimension {dimension!r} has no coordinate to plot it against"
+    return ""
+
+
+def _abscissa(ds: xr.Dataset, dimension: str) -> tuple[np.ndarray, str]:
+    """The values along ``dimension`` to plot against, and the axis label."""
+    name, scale, label = _ABSCISSAE.get(dimension, (dimension, 1.0, ""))
+    if name not in ds:  # a result without the scaled coordinate: the dimension's own
+        name, scale, label = dimension, 1.0, ""
+    units = str(ds[name].attrs.get("units", ""))
+    return scale * np.asarray(ds[name].values, dtype=float), label or (f"{name} [{units}]" if units else name)
+
 
 def comparison_figure(datasets: list[xr.Dataset], labels: list[str], variables: list[str]) -> Figure:
-    """Variables of several results against time [orbits], one panel per variable.
+    """Variables of several results, one panel per variable, against their dimension.
 
-    Angles are shown in degrees and lengths in km; other variables in their own units.
+    A variable on ``time`` is drawn against the time in orbits, one on ``capsule_time`` (a
+    return's flight) against the minutes after the release, one on another dimension (the
+    spectra's ``frequency``) against its coordinate; panels share their abscissa when every
+    variable is on the same dimension. Angles are shown in degrees and lengths in km; other
+    variables in their own units.
 
     Raises
     ------
     ValueError
-        If the lists of datasets and labels differ in length, or a result lacks a variable.
+        If the lists of datasets and labels differ in length, a result lacks a variable, or a
+        variable cannot be compared (:func:`comparable`).
     """
     if len(datasets) != len(labels) or not datasets:
         raise ValueError(f"comparison: {len(datasets)} results and {len(labels)} labels; give one label per result")
@@ -35,18 +73,28 @@ def comparison_figure(datasets: list[xr.Dataset], labels: list[str], variables: 
         missing = [name for name in variables if name not in ds]
         if missing:
             raise ValueError(f"comparison: result {label!r} has no variable {', '.join(missing)}")
+        for name in variables:
+            reason = comparable(ds, name)
+            if reason:
+                raise ValueError(f"comparison: result {label!r}: cannot compare {name}: {reason}")
+    dimensions = [str(datasets[0][name].dims[0]) for name in variables]
+    shared = len(set(dimensions)) == 1
     figure = new_figure(9.0, 2.4 * len(variables) + 1.0)
-    axes = np.atleast_1d(figure.subplots(len(variables), 1, sharex=True))
-    for axis, name in zip(axes, variables):
+    axes = np.atleast_1d(figure.subplots(len(variables), 1, sharex=shared))
+    for axis, name, dimension in zip(axes, variables, dimensions):
         units = str(datasets[0][name].attrs.get("units", ""))
         scale, shown = _COMPARED.get(units, (1.0, units))
         for index, (ds, label) in enumerate(zip(datasets, labels)):
-            axis.plot(np.asarray(ds["time_orbits"].values), scale * np.asarray(ds[name].values, dtype=float),
+            abscissa, abscissa_label = _abscissa(ds, str(ds[name].dims[0]))
+            axis.plot(abscissa, scale * np.asarray(ds[name].values, dtype=float),
                       color=f"C{index}", linewidth=1.0, label=label)
         axis.set_ylabel(f"{name} [{shown}]")
         axis.grid(True, alpha=0.3)
+        if not shared:
+            axis.set_xlabel(_abscissa(datasets[0], dimension)[1])
     axes[0].legend(loc="best", fontsize="small")
-    axes[-1].set_xlabel("time [orbits]")
+    if shared:
+        axes[-1].set_xlabel(_abscissa(datasets[0], dimensions[0])[1])
     return figure
 
 

@@ -19,7 +19,18 @@ from tethersim.integrate.problem import (
 )
 from tethersim.model.parameters import ParameterError, Parameters
 
-from tethersim.io.scenario.fields import _ChecksFailed, _number, _relabel, _toml, ScenarioError
+from tethersim.io.scenario.fields import (
+    MAX_DEPTH,
+    MAX_SCENARIO_BYTES,
+    _ChecksFailed,
+    _deep_nesting,
+    _number,
+    _read_capped,
+    _relabel,
+    _too_deep,
+    _toml,
+    ScenarioError,
+)
 from tethersim.io.scenario.messages import _explain_all, _message, _syntax_hint
 from tethersim.io.scenario.render import _render_table
 from tethersim.io.scenario.tables import _refresh_registered_tables, ScenarioTables, _PARAMETER_FIELDS, _PROBLEM_FIELDS
@@ -41,28 +52,36 @@ class Scenario(ScenarioTables):
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Self:
-        """Read a scenario file (UTF-8 TOML).
+        """Read a scenario file (UTF-8 TOML, with or without a byte-order mark).
 
         Raises
         ------
         ScenarioError
-            If the file is not valid TOML or the scenario is invalid.
-        OSError
-            If the file cannot be read.
+            If the file cannot be read (missing, a folder, a device, unreadable, larger than
+            :data:`MAX_SCENARIO_BYTES`, not UTF-8), is not valid TOML, or the scenario is invalid.
         """
+        source = str(path)
+        data = _read_capped(Path(path), MAX_SCENARIO_BYTES, "a scenario file")
+        if isinstance(data, str):
+            raise ScenarioError([f"{source}: {data}"], source)
         try:
-            text = Path(path).read_text(encoding="utf-8")
+            text = data.decode("utf-8-sig")  # a byte-order mark, as some editors write it, is no part of the TOML
         except UnicodeDecodeError as exc:
-            raise ScenarioError([f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})"], str(path)) from None
-        return cls.from_text(text, source=str(path))
+            raise ScenarioError([f"{source}: not UTF-8 text ({exc.reason} at byte {exc.start})"], source) from None
+        return cls.from_text(text, source=source)
 
     @classmethod
     def from_text(cls, text: str, source: str = "<string>") -> Self:
-        """Read a scenario from TOML text; ``source`` names it in messages."""
+        """Read a scenario from TOML text; ``source`` names it in messages.
+
+        Tables and arrays may nest at most :data:`MAX_DEPTH` levels deep.
+        """
         try:
             document = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError([f"{source}: TOML syntax error: {exc}{_syntax_hint(text, str(exc))}"], source) from None
+        except RecursionError:  # nested far beyond MAX_DEPTH: where, found without the parser
+            raise ScenarioError([f"{source}: {_deep_nesting(text, MAX_DEPTH)}"], source) from None
         scenario = cls.from_dict(document, source=source)
         scenario._text = text
         return scenario
@@ -84,11 +103,16 @@ class Scenario(ScenarioTables):
             Listing every problem found.
         """
         base = Path(source).parent if source not in ("<dict>", "<string>") else Path.cwd()
+        deep = _too_deep(document, MAX_DEPTH)
+        if deep is not None:
+            raise ScenarioError([f"{deep}: tables or arrays nested more than {MAX_DEPTH} levels deep; a scenario "
+                                 f"nests at most {MAX_DEPTH}"], source)
         _refresh_registered_tables(cls)
         try:
             scenario = cls.model_validate(document, context={"base": str(base)})
         except ValidationError as exc:
-            raise ScenarioError(_explain_all(exc, document), source) from None
+            messages, omitted = _explain_all(exc, document)
+            raise ScenarioError(messages, source, omitted) from None
         scenario._source = source
         return scenario
 
@@ -113,6 +137,11 @@ class Scenario(ScenarioTables):
         if self.accelerometer is None:
             return (0.0, 0.0)
         return (self.accelerometer.x_body, self.accelerometer.y_body)
+
+    def input_files(self) -> list[Path]:
+        """The files the scenario reads (the histories of its tabulated laws), as resolved."""
+        tables = [self.tension, self.after_target, *(phase.tension for phase in self.phases or ())]
+        return [path for table in tables if table is not None for path in table.files()]
 
     @property
     def text(self) -> str:

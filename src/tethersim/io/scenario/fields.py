@@ -7,7 +7,9 @@ problem of a file at once; the ``_toml`` helpers write values back as TOML.
 
 import json
 import re
+import stat
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal, get_args, get_origin
 
@@ -18,27 +20,164 @@ from pydantic_core import core_schema
 from tethersim.io.units import DIMENSIONLESS, to_si
 
 
+#: Problems a :class:`ScenarioError` keeps and reports; the others are counted.
+MAX_REPORTED_ERRORS = 50
+
+#: Characters of a value or key of the file that a message repeats before cutting it short.
+ECHO_LIMIT = 80
+
+#: Characters of one message, beyond which it is cut short (whatever else it repeats).
+MESSAGE_LIMIT = 1000
+
+
 class ScenarioError(ValueError):
-    """A scenario is invalid. ``str(error)`` lists every problem found, one per line.
+    """A scenario is invalid. ``str(error)`` lists the problems found, one per line.
 
     Parameters
     ----------
     errors : sequence of str
         One message per problem; each names the dotted TOML field (``spacecraft.mass``), the
-        value given and what was expected.
+        value given and what was expected. The first :data:`MAX_REPORTED_ERRORS` are kept, each
+        cut to :data:`MESSAGE_LIMIT` characters.
     source : str
         Where the scenario came from (a path, ``"<string>"`` or ``"<dict>"``).
+    omitted : int
+        Problems found beyond ``errors`` and not described.
 
     Attributes
     ----------
     errors : list of str
     source : str
+    omitted : int
+        The problems found but not kept in ``errors``; ``str(error)`` ends with
+        ``... and <omitted> more``.
     """
 
-    def __init__(self, errors: Sequence[str], source: str = "<string>") -> None:
-        self.errors = list(errors)
+    def __init__(self, errors: Sequence[str], source: str = "<string>", omitted: int = 0) -> None:
+        kept = list(errors)
+        self.errors = [_shown(message, MESSAGE_LIMIT) for message in kept[:MAX_REPORTED_ERRORS]]
+        self.omitted = omitted + max(len(kept) - MAX_REPORTED_ERRORS, 0)
         self.source = source
-        super().__init__("\n".join(self.errors))
+        super().__init__("\n".join(self.errors + ([f"... and {self.omitted} more"] if self.omitted else [])))
+
+
+#: Largest scenario file read [bytes] (1 MiB; the bundled ones are under 20 kB).
+MAX_SCENARIO_BYTES = 2**20
+
+#: Largest history file of a tabulated law read [bytes] (64 MiB: about two million rows).
+MAX_HISTORY_BYTES = 64 * 2**20
+
+#: Deepest nesting of tables and arrays in a scenario (its own is at most 4: phases[0].tension.nominal).
+MAX_DEPTH = 10
+
+
+def _size(count: int) -> str:
+    """``"1 MiB"``, ``"2.5 MiB"`` or ``"812 bytes"``."""
+    return f"{count / 2**20:.4g} MiB" if count >= 2**20 else f"{count} bytes"
+
+
+def _file_problem(path: Path, cap: int, what: str) -> str | None:
+    """Why ``path`` is not a readable regular file of at most ``cap`` bytes, or None.
+
+    A missing file is left to the reader (its own message names the file).
+    """
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"cannot read it ({exc.strerror or exc})"
+    if stat.S_ISDIR(info.st_mode):
+        return f"a folder; expected {what}"
+    if not stat.S_ISREG(info.st_mode):
+        return f"not a regular file (a device, a pipe or a socket); expected {what}"
+    if info.st_size > cap:
+        return f"{_size(info.st_size)}; {what} is at most {_size(cap)}"
+    return None
+
+
+def _read_capped(path: Path, cap: int, what: str) -> bytes | str:
+    """The bytes of ``path``, or why they cannot be read (missing, a folder, a device, larger than ``cap``)."""
+    problem = _file_problem(path, cap, what)
+    if problem is not None:
+        return problem
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(cap + 1)
+    except FileNotFoundError:
+        return "no such file"
+    except OSError as exc:
+        return f"cannot read it ({exc.strerror or exc})"
+    return data if len(data) <= cap else f"more than {_size(cap)}; {what} is at most {_size(cap)}"
+
+
+def _too_deep(document: Any, limit: int) -> str | None:
+    """The dotted path of the first table or array nested more than ``limit`` levels deep, or None."""
+    stack: list[tuple[Any, str, int]] = [(document, "", 0)]
+    while stack:
+        value, path, depth = stack.pop()
+        if isinstance(value, Mapping):
+            children = [(item, f"{path}.{_shown(str(key))}" if path else _shown(str(key))) for key, item in value.items()]
+        elif isinstance(value, (list, tuple)):
+            children = [(item, f"{path}[{index}]") for index, item in enumerate(value)]
+        else:
+            continue
+        if depth > limit:
+            return path
+        stack.extend((item, where, depth + 1) for item, where in reversed(children))
+    return None
+
+
+def _deep_nesting(text: str, limit: int) -> str:
+    """Where TOML text nests arrays or inline tables more than ``limit`` deep, found by counting
+    brackets outside strings and comments (for text nested too deep for the TOML parser)."""
+    depth, line, table, key, start = 0, 1, "", "", 0
+    position = 0
+    while position < len(text):
+        char = text[position]
+        if char == "#":
+            end = text.find("\n", position)
+            position = len(text) if end < 0 else end
+            continue
+        if char in "\"'":
+            quote = char * 3 if text.startswith(char * 3, position) else char
+            position += len(quote)
+            while position < len(text) and not text.startswith(quote, position):
+                if text[position] == "\\" and char == '"':
+                    position += 1
+                line += text[position] == "\n"
+                position += 1
+            position += len(quote)
+            continue
+        if char == "\n":
+            line, start = line + 1, position + 1
+        elif char == "[" and depth == 0 and not text[start:position].strip():
+            end = text.find("\n", position)
+            table = text[position:len(text) if end < 0 else end].split("#")[0].strip().strip("[]").strip()
+            position = len(text) if end < 0 else end
+            continue
+        elif char == "=" and depth == 0:
+            key = text[start:position].strip()
+        elif char in "[{":
+            depth += 1
+            if depth > limit:
+                where = ".".join(_shown(part) for part in (table, key) if part)
+                return (f"line {line}{f' ({where})' if where else ''}: arrays or inline tables nested more than "
+                        f"{limit} levels deep; a scenario nests at most {limit}")
+        elif char in "]}":
+            depth = max(depth - 1, 0)
+        position += 1
+    return f"arrays or inline tables nested too deep to be read; a scenario nests at most {limit} levels"
+
+
+def _shown(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text``, or its first ``limit`` characters, an ellipsis and its length."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def _echo(value: Any) -> str:
+    """A value of the file as TOML text for a message, cut to :data:`ECHO_LIMIT` characters."""
+    return _shown(_toml(value))
 
 
 @dataclass(frozen=True)

@@ -10,23 +10,37 @@ from pydantic_core import ErrorDetails
 
 from tethersim.io.units import UnitError
 
-from tethersim.io.scenario.fields import _ChecksFailed, _choices, _documentation, _quoted, _TableError, _toml
+from tethersim.io.scenario.fields import (
+    ECHO_LIMIT,
+    MAX_REPORTED_ERRORS,
+    _ChecksFailed,
+    _choices,
+    _documentation,
+    _echo,
+    _quoted,
+    _shown,
+    _TableError,
+)
 from tethersim.io.scenario.tables import _LAW_TABLES, _Table, _VARIANTS, PhaseEndTable, PhaseTable, ScenarioTables
 
 
 _ABSENT = object()
 
 
-def _explain_all(exc: ValidationError, document: Mapping[str, Any]) -> list[str]:
-    """The messages of a failed validation, those of the checks across tables included."""
-    messages = []
+def _explain_all(exc: ValidationError, document: Mapping[str, Any]) -> tuple[list[str], int]:
+    """The messages of a failed validation, those of the checks across tables included: the
+    first :data:`MAX_REPORTED_ERRORS`, and the number of the others (counted, not described)."""
+    messages: list[str] = []
+    omitted = 0
     for error in exc.errors():
         cause = error.get("ctx", {}).get("error")
-        if isinstance(cause, _ChecksFailed):
-            messages.extend(cause.messages)
-        else:
-            messages.append(_explain(error, document))
-    return messages
+        found = cause.messages if isinstance(cause, _ChecksFailed) else [error]
+        for item in found:
+            if len(messages) >= MAX_REPORTED_ERRORS:
+                omitted += 1
+            else:
+                messages.append(item if isinstance(item, str) else _explain(item, document))
+    return messages, omitted
 
 
 def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
@@ -34,7 +48,7 @@ def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     loc = error["loc"]
     kind = error["type"]
     if not loc:
-        return f"the scenario = {_toml(error['input'])}: expected a table of tables, such as [scenario]"
+        return f"the scenario = {_echo(error['input'])}: expected a table of tables, such as [scenario]"
     if loc[0] == "phases":
         return _explain_phases(error, document)
     if loc[0] in ("tension", "after_target") and _is_nested_law(loc[1:3]):
@@ -131,7 +145,7 @@ def _explain_in_table(error: ErrorDetails, document: Mapping[str, Any], table_fi
         return f"{field}: missing; expected {_documentation(table.model_fields[key]) if key else 'a value'}"
     if kind == "extra_forbidden":
         keys = list(table.model_fields)
-        return f"{field}: unknown key{_suggestion(key, keys) or f'; the keys are {_quoted(keys)}'}"
+        return f"{table_field}.{_shown(str(key))}: unknown key{_suggestion(key, keys) or f'; the keys are {_quoted(keys)}'}"
     if kind == "literal_error" and key is not None:
         choices = _choices(table.model_fields[key].annotation)
         return _message(document, [field], f"expected one of {_quoted(choices)}{_suggestion(error['input'], choices)}")
@@ -162,15 +176,16 @@ def _explain_unknown_key(table_name: str, key: str | None, table: type[_Table] |
     """``tether.linear_densty: unknown key; did you mean 'linear_density'?``."""
     if key is None:
         tables = list(ScenarioTables.model_fields)
-        return f"{table_name}: unknown table{_suggestion(table_name, tables) or f'; the tables are {_quoted(tables)}'}"
+        hint = _suggestion(table_name, tables) or f"; the tables are {_quoted(tables)}"
+        return f"{_shown(table_name)}: unknown table{hint}"
     keys = list(table.model_fields) if table is not None else []
     if table_name in _VARIANTS and table is not None:
         discriminator, variants = _VARIANTS[table_name]
         (tag,) = _choices(table.model_fields[discriminator].annotation)
         if any(key in other.model_fields for other in variants.values()):
-            return f"{table_name}.{key}: not a key of {discriminator} = {_toml(tag)}; its keys are {_quoted(keys)}"
+            return f"{table_name}.{_shown(key)}: not a key of {discriminator} = {_echo(tag)}; its keys are {_quoted(keys)}"
     hint = _suggestion(key, keys) or f"; the keys of [{table_name}] are {_quoted(keys)}"
-    return f"{table_name}.{key}: unknown key{hint}"
+    return f"{table_name}.{_shown(key)}: unknown key{hint}"
 
 
 def _plain_table(name: str) -> type[_Table] | None:
@@ -188,7 +203,7 @@ def _message(document: Mapping[str, Any], fields: Sequence[str], reason: str) ->
     names = ", ".join(fields)
     if any(value is _ABSENT for value in values):
         return f"{names}: {reason}"
-    return f"{names} = {', '.join(_toml(value) for value in values)}: {reason}"
+    return f"{names} = {', '.join(_echo(value) for value in values)}: {reason}"
 
 
 def _lookup(document: Mapping[str, Any], dotted: str) -> Any:
@@ -213,7 +228,7 @@ _PATH_PART = re.compile(r"\[\d+\]|[^.\[\]]+")
 
 def _suggestion(word: object, candidates: Sequence[str] | Mapping[str, Any]) -> str:
     """``"; did you mean 'x'?"`` for the closest candidate (case-insensitive), or ``""``."""
-    if not isinstance(word, str):
+    if not isinstance(word, str) or len(word) > ECHO_LIMIT:  # a long word is no typo (and slow to compare)
         return ""
     by_lower = {candidate.lower(): candidate for candidate in candidates}
     matches = difflib.get_close_matches(word.lower(), list(by_lower), n=1)
@@ -235,4 +250,4 @@ def _syntax_hint(text: str, message: str) -> str:
     unquoted = _UNQUOTED_QUANTITY.fullmatch(lines[int(found[1]) - 1])
     if unquoted is None:
         return ""
-    return f"; a value with a unit is a string: {unquoted['key']} = {_toml(unquoted['value'])}"
+    return f"; a value with a unit is a string: {_shown(unquoted['key'])} = {_echo(unquoted['value'])}"

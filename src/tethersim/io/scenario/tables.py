@@ -48,7 +48,7 @@ from tethersim.model.dimensions import readable
 from tethersim.model.parameters import CENTRAL_BODIES, CentralBody
 from tethersim.io.units import DIMENSIONLESS, UnitError, to_si
 
-from tethersim.io.scenario.fields import _ANGLE, _non_negative, _NonEmptyText, _number, _positive, _Quantity, _quoted, _RATE, _split_core_message, _TableError, _toml
+from tethersim.io.scenario.fields import MAX_HISTORY_BYTES, _ANGLE, _file_problem, _non_negative, _NonEmptyText, _number, _positive, _Quantity, _quoted, _RATE, _split_core_message, _TableError, _toml
 
 
 class _Table(BaseModel):
@@ -242,6 +242,7 @@ class _LawTable(_Table):
     ``build``."""
 
     _law: TensionLaw | None = PrivateAttr(default=None)
+    _files: tuple[Path, ...] = PrivateAttr(default=())
     #: The law's scenario form (set on each table made by :func:`_law_table`).
     _form: ClassVar[ScenarioForm]
 
@@ -250,13 +251,20 @@ class _LawTable(_Table):
         form = type(self)._form
         base = Path((info.context or {}).get("base", "."))
         values: dict[str, Any] = {}
+        files: list[Path] = []
         for name, key in form.keys.items():
             value = getattr(self, name)
             if value is not None and key.path:
                 value = Path(value) if Path(value).is_absolute() else base / value
+                problem = _file_problem(value, MAX_HISTORY_BYTES, "a CSV file")
+                if problem is not None:
+                    raise _TableError((name,), problem)
+                files.append(value)
             elif value is not None and key.law:
+                files += value.files()
                 value = value.build()
             values[name] = value
+        self._files = tuple(files)
         try:
             self._law = form.build(**values)
         except form.errors as exc:
@@ -271,6 +279,10 @@ class _LawTable(_Table):
         """The core tension law."""
         assert self._law is not None
         return self._law
+
+    def files(self) -> list[Path]:
+        """The files the law reads (a tabulated history), its nested law's included."""
+        return list(self._files)
 
 
 def _scenario_forms() -> dict[str, ScenarioForm]:
