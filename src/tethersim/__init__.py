@@ -12,14 +12,10 @@ tethersim.model`` stays light and the command's entry point (:mod:`tethersim.con
 its signal handlers within milliseconds of the start.
 """
 
-from __future__ import annotations
-
-from typing import Any
-
 __all__ = ["Scenario", "ScenarioError", "__version__", "simulate"]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str):  # returns Any, unannotated: importing typing would slow the start
     if name == "__version__":
         from importlib import metadata
 

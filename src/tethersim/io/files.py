@@ -71,7 +71,7 @@ def remove_stale_temporaries(folder: str | os.PathLike[str], *, age: float = STA
     list of pathlib.Path
         The files removed.
     """
-    removed = []
+    removed: list[Path] = []
     now = time.time()
     try:
         entries = list(os.scandir(folder))
@@ -212,6 +212,10 @@ def check_outputs(outputs: Sequence[Output], inputs: Sequence[tuple[str, Path]] 
                 if any(_same_file(target, taken) for taken in other.named()):
                     raise OutputError(f"{output.what} {output.path} and {other.what} {other.path} both name "
                                       f"{target}; give each output its own name")
+        for other in outputs:
+            inside = next((p for p in output.named() for t in other.targets() if _is_inside(p, t)), None)
+            if other is not output and inside is not None:
+                raise OutputError(f"{output.what} {output.path} would be inside {other.what} {other.path}, a file")
 
 
 def _check_file_output(output: Output) -> None:
@@ -254,6 +258,12 @@ def _probe(output: Output, folder: Path) -> None:
         raise OutputError(f"{output.what} {output.path}: cannot create a file in {folder} ({reason})") from None
     os.close(handle)
     os.unlink(name)
+
+
+def _is_inside(path: Path, folder: Path) -> bool:
+    """Whether ``path`` lies below ``folder`` (once links are resolved)."""
+    inner, outer = os.path.realpath(path), os.path.realpath(folder)
+    return inner != outer and os.path.commonpath([inner, outer]) == outer
 
 
 def _same_file(first: Path, second: Path) -> bool:

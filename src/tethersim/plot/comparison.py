@@ -33,7 +33,8 @@ def comparable(ds: xr.Dataset, name: str) -> str:
     """
     variable = ds[name]
     if variable.ndim != 1:
-        shape = "it is a single value" if variable.ndim == 0 else f"it is on the dimensions {', '.join(map(str, variable.dims))}"
+        dimensions = ", ".join(map(str, variable.dims))
+        shape = "it is a single value" if variable.ndim == 0 else f"it is on the dimensions {dimensions}"
         return f"{shape}; compare plots variables along one dimension (time, capsule_time, frequency)"
     if variable.dtype.kind not in "biuf":
         return f"its values are not numbers (dtype {variable.dtype})"

@@ -113,19 +113,31 @@ def _read_capped(path: Path, cap: int, what: str) -> bytes | str:
 
 def _too_deep(document: Any, limit: int) -> str | None:
     """The dotted path of the first table or array nested more than ``limit`` levels deep, or None."""
-    stack: list[tuple[Any, str, int]] = [(document, "", 0)]
+    # Each entry: (value, depth, parent entry, key); the path is spelled only for the one found.
+    stack: list[tuple[Any, int, Any, Any]] = [(document, 0, None, None)]
     while stack:
-        value, path, depth = stack.pop()
+        entry = stack.pop()
+        value, depth = entry[0], entry[1]
         if isinstance(value, Mapping):
-            children = [(item, f"{path}.{_shown(str(key))}" if path else _shown(str(key))) for key, item in value.items()]
+            children: Any = value.items()
         elif isinstance(value, (list, tuple)):
-            children = [(item, f"{path}[{index}]") for index, item in enumerate(value)]
+            children = enumerate(value)
         else:
             continue
         if depth > limit:
-            return path
-        stack.extend((item, where, depth + 1) for item, where in reversed(children))
+            return _entry_path(entry)
+        stack.extend((item, depth + 1, entry, key) for key, item in children)
     return None
+
+
+def _entry_path(entry: tuple[Any, int, Any, Any]) -> str:
+    """``spacecraft.mass[0][1]`` of an entry of :func:`_too_deep`."""
+    parts: list[str] = []
+    while entry[2] is not None:
+        key = entry[3]
+        parts.append(f"[{key}]" if isinstance(key, int) else f".{_shown(str(key))}")
+        entry = entry[2]
+    return "".join(reversed(parts)).lstrip(".")
 
 
 def _deep_nesting(text: str, limit: int) -> str:
