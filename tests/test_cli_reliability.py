@@ -318,6 +318,15 @@ def test_compare_says_which_variable_it_cannot_draw(result_on_three_dimensions, 
     assert f"cannot compare {variable}" in result.stderr
 
 
+def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
+    assert COMMAND.is_file(), f"the console script {COMMAND} is not installed"
+    process = subprocess.Popen([str(COMMAND), "validate", str(DEMO)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    process.stdout.close()  # as `tethersim validate ... | true` does, before the command prints
+    stderr = process.stderr.read()
+    assert (process.wait(timeout=600), stderr) == (1, "")
+
+
 def test_version_is_the_installed_distribution():
     result = runner.invoke(cli.app, ["--version"])
     assert (result.exit_code, result.stdout.strip()) == (0, f"tethersim {importlib.metadata.version('tethersim')}")

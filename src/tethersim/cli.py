@@ -169,6 +169,8 @@ def _reported_errors(debug: bool, scenario: Path | None = None) -> Iterator[None
         interrupts.check()  # an interrupt a library swallowed (raised in a destructor, say)
     except (typer.Exit, typer.Abort):
         raise
+    except BrokenPipeError:  # the reader of the output went away (`tethersim info | head -1`): click ends quietly
+        raise
     except KeyboardInterrupt:
         interrupts.report(_echo_error)
         raise typer.Exit(interrupts.exit_code()) from None
@@ -370,7 +372,7 @@ def compare(
     """Plot variables of several results on common axes (labels: the scenario names)."""
     with _reported_errors(_debug_requested(ctx, debug)):
         from tethersim.io.files import Output, check_outputs, read_result
-        from tethersim.plot.comparison import comparable, write_comparison
+        from tethersim.plot.comparison import comparison_problem, write_comparison
 
         check_outputs([Output("output", output)], [("the result file", path) for path in results])
         datasets = [read_result(path) for path in results]
@@ -380,7 +382,7 @@ def compare(
             if missing:
                 raise InputError(f"{path} has no variable {', '.join(missing)}")
             for name in variable:
-                reason = comparable(ds, name)
+                reason = comparison_problem(ds, name)
                 if reason:
                     raise InputError(f"{path}: cannot compare {name}: {reason}")
         typer.echo(f"wrote {write_comparison(datasets, labels, list(variable), output)}")

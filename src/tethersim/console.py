@@ -22,10 +22,11 @@ def main() -> None:
     interrupts.install()
     try:
         from tethersim.cli import main as command_line
-    except BaseException:  # noqa: BLE001 - an interrupt during the import, whatever it became
+
+        command_line()  # always raises SystemExit
+    except BaseException:  # noqa: BLE001 - an interrupt anywhere, whatever it became
         if interrupts.received() is None:
             raise
         interrupts.mute()
         interrupts.report(lambda text: print(f"error: {text}", file=sys.stderr))
         sys.exit(interrupts.exit_code())
-    command_line()

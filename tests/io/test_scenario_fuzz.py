@@ -128,7 +128,11 @@ def _scaled(number: float, factor: float) -> float:
 def _paths(document: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     """Every path to a value of a document (tables, arrays and leaves), the root excluded."""
     found = []
-    items = document.items() if isinstance(document, dict) else enumerate(document) if isinstance(document, list) else ()
+    items: Any = ()
+    if isinstance(document, dict):
+        items = document.items()
+    elif isinstance(document, list):
+        items = enumerate(document)
     for key, value in items:
         path = (*prefix, key)
         found.append(path)
@@ -179,7 +183,8 @@ def test_every_seed_is_a_valid_scenario(variants_folder: Path) -> None:
     invalid = {}
     for seed in SEEDS:
         try:
-            Scenario.from_dict(DOCUMENTS.get(seed) or VARIANTS[seed], source=_source(seed, variants_folder)).to_problem()
+            document = DOCUMENTS.get(seed) or VARIANTS[seed]
+            Scenario.from_dict(document, source=_source(seed, variants_folder)).to_problem()
         except ScenarioError as error:
             invalid[seed] = error.errors
     assert invalid == {}
@@ -257,7 +262,7 @@ def _swept_fields() -> list[tuple[str, tuple[Any, ...]]]:
 def _with_number(value: Any, number: float) -> Any:
     """``value`` (a number, or a number with a unit) with its number replaced."""
     if isinstance(value, str):
-        return f"{number!r} {QUANTITY.fullmatch(value)['unit']}"  # type: ignore[index]
+        return f"{number!r} {QUANTITY.fullmatch(value)['unit']}"
     return number
 
 
@@ -265,7 +270,8 @@ def test_every_number_of_the_seeds_made_odd_is_valid_or_a_scenario_error(variant
     crashes = []
     for seed, path in _swept_fields():
         value = _container(DOCUMENTS.get(seed) or VARIANTS[seed], path)[path[-1]]
-        number = float(QUANTITY.fullmatch(value)["number"]) if isinstance(value, str) else float(value)  # type: ignore[index]
+        quantity = QUANTITY.fullmatch(value) if isinstance(value, str) else None
+        number = float(quantity["number"]) if quantity is not None else float(value)
         for odd in [_scaled(number, factor) for factor in SWEEP_FACTORS] + list(SWEEP_VALUES):
             document = copy.deepcopy(DOCUMENTS.get(seed) or VARIANTS[seed])
             _container(document, path)[path[-1]] = _with_number(value, odd)

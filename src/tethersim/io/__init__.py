@@ -5,5 +5,7 @@
 - :mod:`tethersim.io.scenario`: scenario files (TOML), validated, to a Problem;
 - :mod:`tethersim.io.dataset`: a Trajectory to a self-describing xarray Dataset;
 - :mod:`tethersim.io.mission_dataset`: a return's capsule flight added to that Dataset;
-- :mod:`tethersim.io.files`: netCDF and CSV files, written atomically, read back.
+- :mod:`tethersim.io.files`: netCDF and CSV files, written atomically, read back; outputs
+  checked before a run;
+- :mod:`tethersim.io.interrupts`: Ctrl-C and SIGTERM remembered, so that none is lost.
 """

@@ -15,13 +15,14 @@ reports any error that follows an interrupt as the interrupt: one line
 Ctrl-C, 143 for SIGTERM). Without :func:`install` (the Python API, a test runner) nothing
 changes: :func:`received` is None and :func:`check` does nothing.
 
-This module imports nothing but :mod:`signal`, so that the command's entry point can install
-the handlers before any heavy import.
+This module imports nothing but :mod:`signal` and :mod:`sys`, so that the command's entry point can install the handlers before any heavy
+import.
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 from collections.abc import Callable
 from types import FrameType
 
@@ -42,9 +43,20 @@ class _State:
 
 
 def install() -> None:
-    """Handle SIGINT and SIGTERM: remember the first, raise ``KeyboardInterrupt`` on each."""
+    """Handle SIGINT and SIGTERM: remember the first, raise ``KeyboardInterrupt`` on each.
+
+    Once a signal is received, errors Python cannot raise (in destructors: an interrupt
+    swallowed there, or a library's half-built object failing to close) are no longer printed:
+    the command reports the interrupt, in one line.
+    """
     for number in SIGNALS:
         signal.signal(number, _raise_interrupt)
+    sys.unraisablehook = _unraisable
+
+
+def _unraisable(unraisable: sys.UnraisableHookArgs) -> None:
+    if _State.signal is None:
+        sys.__unraisablehook__(unraisable)
 
 
 def _raise_interrupt(number: int, frame: FrameType | None) -> None:

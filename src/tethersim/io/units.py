@@ -174,7 +174,8 @@ def _convert_text(text: str, unit: str) -> float:
                               f"'{_example(unit)}' (a '-' in a unit is only the sign of an exponent, as in 's^-1')")
     stray = _UNIT_CHARACTERS.sub("", given_text)
     if stray:
-        raise UnitError(text, f"cannot parse the unit {given_text!r} (the character {stray[0]!r} is not part of a unit)")
+        raise UnitError(text, f"cannot parse the unit {given_text!r} (the character {stray[0]!r} is not part of "
+                              "a unit)")
     try:
         given_unit = registry().parse_units(given_text)
     except Exception as exc:  # noqa: BLE001 - pint's parser of free text fails in many ways: all are refused

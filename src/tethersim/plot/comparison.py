@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from tethersim.plot.common import new_figure, write_figure
 
-__all__ = ["comparable", "comparison_figure", "write_comparison"]
+__all__ = ["comparison_figure", "comparison_problem", "write_comparison"]
 
 
 #: How :func:`comparison_figure` shows a variable: scale to the plotted unit, and the axis label.
@@ -25,7 +25,7 @@ _ABSCISSAE = {
 }
 
 
-def comparable(ds: xr.Dataset, name: str) -> str:
+def comparison_problem(ds: xr.Dataset, name: str) -> str:
     """Why the variable ``name`` of ``ds`` cannot be compared, or ``""`` if it can.
 
     A variable can be compared if it holds numbers along one dimension that has a coordinate
@@ -66,7 +66,7 @@ def comparison_figure(datasets: list[xr.Dataset], labels: list[str], variables: 
     ------
     ValueError
         If the lists of datasets and labels differ in length, a result lacks a variable, or a
-        variable cannot be compared (:func:`comparable`).
+        variable cannot be compared (:func:`comparison_problem`).
     """
     if len(datasets) != len(labels) or not datasets:
         raise ValueError(f"comparison: {len(datasets)} results and {len(labels)} labels; give one label per result")
@@ -75,7 +75,7 @@ def comparison_figure(datasets: list[xr.Dataset], labels: list[str], variables: 
         if missing:
             raise ValueError(f"comparison: result {label!r} has no variable {', '.join(missing)}")
         for name in variables:
-            reason = comparable(ds, name)
+            reason = comparison_problem(ds, name)
             if reason:
                 raise ValueError(f"comparison: result {label!r}: cannot compare {name}: {reason}")
     dimensions = [str(datasets[0][name].dims[0]) for name in variables]

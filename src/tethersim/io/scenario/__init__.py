@@ -76,6 +76,12 @@ reported at once in one :class:`ScenarioError`:
 A later stage runs only when the earlier ones found nothing, because its checks need valid
 values.
 
+What is read is bounded (each limit in :mod:`tethersim.io.scenario.fields`): a scenario file
+is at most ``MAX_SCENARIO_BYTES`` (1 MiB) and a history file ``MAX_HISTORY_BYTES`` (64 MiB),
+both regular files; tables and arrays nest at most ``MAX_DEPTH`` (10) levels; a
+:class:`ScenarioError` keeps the first ``MAX_REPORTED_ERRORS`` (50) problems and counts the
+others, and a value echoed in a message is cut to ``ECHO_LIMIT`` (80) characters.
+
 Examples
 --------
 >>> scenario = Scenario.from_toml("examples/demo.toml")  # doctest: +SKIP

@@ -23,11 +23,11 @@ from tethersim.io.scenario.fields import (
     MAX_DEPTH,
     MAX_SCENARIO_BYTES,
     _ChecksFailed,
-    _deep_nesting,
+    _deep_nesting_message,
     _number,
     _read_capped,
     _relabel,
-    _too_deep,
+    _too_deep_path,
     _toml,
     ScenarioError,
 )
@@ -81,7 +81,7 @@ class Scenario(ScenarioTables):
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError([f"{source}: TOML syntax error: {exc}{_syntax_hint(text, str(exc))}"], source) from None
         except RecursionError:  # nested far beyond MAX_DEPTH: where, found without the parser
-            raise ScenarioError([f"{source}: {_deep_nesting(text, MAX_DEPTH)}"], source) from None
+            raise ScenarioError([f"{source}: {_deep_nesting_message(text, MAX_DEPTH)}"], source) from None
         scenario = cls.from_dict(document, source=source)
         scenario._text = text
         return scenario
@@ -103,7 +103,7 @@ class Scenario(ScenarioTables):
             Listing every problem found.
         """
         base = Path(source).parent if source not in ("<dict>", "<string>") else Path.cwd()
-        deep = _too_deep(document, MAX_DEPTH)
+        deep = _too_deep_path(document, MAX_DEPTH)
         if deep is not None:
             raise ScenarioError([f"{deep}: tables or arrays nested more than {MAX_DEPTH} levels deep; a scenario "
                                  f"nests at most {MAX_DEPTH}"], source)

@@ -111,7 +111,7 @@ def _read_capped(path: Path, cap: int, what: str) -> bytes | str:
     return data if len(data) <= cap else f"more than {_size(cap)}; {what} is at most {_size(cap)}"
 
 
-def _too_deep(document: Any, limit: int) -> str | None:
+def _too_deep_path(document: Any, limit: int) -> str | None:
     """The dotted path of the first table or array nested more than ``limit`` levels deep, or None."""
     # Each entry: (value, depth, parent entry, key); the path is spelled only for the one found.
     stack: list[tuple[Any, int, Any, Any]] = [(document, 0, None, None)]
@@ -131,7 +131,7 @@ def _too_deep(document: Any, limit: int) -> str | None:
 
 
 def _entry_path(entry: tuple[Any, int, Any, Any]) -> str:
-    """``spacecraft.mass[0][1]`` of an entry of :func:`_too_deep`."""
+    """``spacecraft.mass[0][1]`` of an entry of :func:`_too_deep_path`."""
     parts: list[str] = []
     while entry[2] is not None:
         key = entry[3]
@@ -140,7 +140,7 @@ def _entry_path(entry: tuple[Any, int, Any, Any]) -> str:
     return "".join(reversed(parts)).lstrip(".")
 
 
-def _deep_nesting(text: str, limit: int) -> str:
+def _deep_nesting_message(text: str, limit: int) -> str:
     """Where TOML text nests arrays or inline tables more than ``limit`` deep, found by counting
     brackets outside strings and comments (for text nested too deep for the TOML parser)."""
     depth, line, table, key, start = 0, 1, "", "", 0
@@ -187,7 +187,7 @@ def _shown(text: str, limit: int = ECHO_LIMIT) -> str:
     return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
-def _echo(value: Any) -> str:
+def _echoed(value: Any) -> str:
     """A value of the file as TOML text for a message, cut to :data:`ECHO_LIMIT` characters."""
     return _shown(_toml(value))
 

@@ -16,7 +16,7 @@ from tethersim.io.scenario.fields import (
     _ChecksFailed,
     _choices,
     _documentation,
-    _echo,
+    _echoed,
     _quoted,
     _shown,
     _TableError,
@@ -48,7 +48,7 @@ def _explain(error: ErrorDetails, document: Mapping[str, Any]) -> str:
     loc = error["loc"]
     kind = error["type"]
     if not loc:
-        return f"the scenario = {_echo(error['input'])}: expected a table of tables, such as [scenario]"
+        return f"the scenario = {_echoed(error['input'])}: expected a table of tables, such as [scenario]"
     if loc[0] == "phases":
         return _explain_phases(error, document)
     if loc[0] in ("tension", "after_target") and _is_nested_law(loc[1:3]):
@@ -145,7 +145,8 @@ def _explain_in_table(error: ErrorDetails, document: Mapping[str, Any], table_fi
         return f"{field}: missing; expected {_documentation(table.model_fields[key]) if key else 'a value'}"
     if kind == "extra_forbidden":
         keys = list(table.model_fields)
-        return f"{table_field}.{_shown(str(key))}: unknown key{_suggestion(key, keys) or f'; the keys are {_quoted(keys)}'}"
+        hint = _suggestion(key, keys) or f"; the keys are {_quoted(keys)}"
+        return f"{table_field}.{_shown(str(key))}: unknown key{hint}"
     if kind == "literal_error" and key is not None:
         choices = _choices(table.model_fields[key].annotation)
         return _message(document, [field], f"expected one of {_quoted(choices)}{_suggestion(error['input'], choices)}")
@@ -183,7 +184,8 @@ def _explain_unknown_key(table_name: str, key: str | None, table: type[_Table] |
         discriminator, variants = _VARIANTS[table_name]
         (tag,) = _choices(table.model_fields[discriminator].annotation)
         if any(key in other.model_fields for other in variants.values()):
-            return f"{table_name}.{_shown(key)}: not a key of {discriminator} = {_echo(tag)}; its keys are {_quoted(keys)}"
+            return (f"{table_name}.{_shown(key)}: not a key of {discriminator} = {_echoed(tag)}; "
+                    f"its keys are {_quoted(keys)}")
     hint = _suggestion(key, keys) or f"; the keys of [{table_name}] are {_quoted(keys)}"
     return f"{table_name}.{_shown(key)}: unknown key{hint}"
 
@@ -203,7 +205,7 @@ def _message(document: Mapping[str, Any], fields: Sequence[str], reason: str) ->
     names = ", ".join(fields)
     if any(value is _ABSENT for value in values):
         return f"{names}: {reason}"
-    return f"{names} = {', '.join(_echo(value) for value in values)}: {reason}"
+    return f"{names} = {', '.join(_echoed(value) for value in values)}: {reason}"
 
 
 def _lookup(document: Mapping[str, Any], dotted: str) -> Any:
@@ -250,4 +252,4 @@ def _syntax_hint(text: str, message: str) -> str:
     unquoted = _UNQUOTED_QUANTITY.fullmatch(lines[int(found[1]) - 1])
     if unquoted is None:
         return ""
-    return f"; a value with a unit is a string: {_shown(unquoted['key'])} = {_echo(unquoted['value'])}"
+    return f"; a value with a unit is a string: {_shown(unquoted['key'])} = {_echoed(unquoted['value'])}"
