@@ -9,7 +9,8 @@ The pipeline calls downward only, each step on the output of the one before:
    when the run starts);
 3. for a return, :func:`tethersim.mission.chain.fly_return` flies the capsule from the
    trajectory's release state, on plain floats;
-4. the derived outputs are computed once and :func:`tethersim.io.dataset.to_dataset` (with
+4. the derived outputs are computed once (compiled over all samples,
+   :mod:`tethersim.integrate.outputs`) and :func:`tethersim.io.dataset.to_dataset` (with
    :func:`tethersim.io.mission_dataset.add_return`) makes the Dataset;
 5. the summary (:mod:`tethersim.report.summaries`) is computed once, from the Dataset.
 
@@ -34,23 +35,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeGuard
 
+import numpy as np
 import xarray as xr
 
 from tethersim.control.tension import CallableTension, TensionLaw
 from tethersim.integrate import run
+from tethersim.integrate.outputs import compiled_outputs
 from tethersim.integrate.problem import EngineName, Problem
 from tethersim.io.dataset import to_dataset
 from tethersim.io.mission_dataset import add_return
 from tethersim.io.scenario import Scenario
 from tethersim.mission.chain import fly_return, not_released_message
 from tethersim.mission.settings import ReturnSettings
-from tethersim.model import OUTPUT_METADATA, derived_outputs
-from tethersim.model.microacceleration import (
-    MICROACCELERATION_METADATA,
-    sensed_acceleration,
-    trajectory_accelerations,
-)
-from tethersim.report.spectra import add_micro_acceleration_spectra
+from tethersim.model import OUTPUT_METADATA
+from tethersim.model.microacceleration import MICROACCELERATION_METADATA
+from tethersim.report.spectra import micro_acceleration_spectra
 from tethersim.report.summaries import mission_summary, summary
 
 __all__ = ["ENGINES", "FALLBACK_ENGINE", "as_scenario", "simulate"]
@@ -187,8 +186,7 @@ def simulate(
     spectra : bool, optional
         Also add the amplitude spectra of the micro-accelerations
         (:func:`tethersim.report.spectra.add_micro_acceleration_spectra`; ``tethersim run``
-        does). Off by default because it imports ``scipy.signal``, which costs 0.3-0.7 s in a
-        fresh process, more than the run of a typical scenario.
+        does). Off by default: they cost about a run of the demo (two resamplings and FFTs).
 
     Returns
     -------
@@ -230,19 +228,20 @@ def simulate(
     if inputs.return_settings is not None:
         flown = fly_return(trajectory, problem, inputs.return_settings)
 
-    derived = derived_outputs(problem.formulation, problem.orbit.kind, trajectory.state, problem.params,
-                              trajectory.tension)
-    accelerations = trajectory_accelerations(trajectory.state, problem.params, trajectory.tension,
-                                             problem.formulation, problem.orbit.kind, trajectory.control_torque)
-    derived.update(sensed_acceleration(trajectory.state, accelerations, problem.params, trajectory.tension, point))
+    # The derived outputs and micro-accelerations of tethersim.model, compiled (equal to round-off).
+    derived = compiled_outputs(problem.formulation, problem.orbit.kind)(
+        trajectory.state, trajectory.tension, trajectory.control_torque, problem.params, point)
+    on_frequency = None
+    if spectra:
+        on_frequency = micro_acceleration_spectra(
+            np.asarray(trajectory.time, dtype=float), {name: (derived[name], _DERIVED_METADATA[name][1]) for name in ("x_sensor_body", "y_sensor_body")},
+            problem.output_step)
     ds = to_dataset(trajectory, problem, scenario_text=inputs.text, scenario_sha256=inputs.sha256,
                     scenario_name=inputs.name, derived=derived, derived_metadata=_DERIVED_METADATA,
-                    engine_note=engine_note)
+                    engine_note=engine_note, spectra=on_frequency)
     ds.attrs["accelerometer_x_body_m"], ds.attrs["accelerometer_y_body_m"] = point
     if law_override:
         ds.attrs["law_override"] = law_override
-    if spectra:
-        add_micro_acceleration_spectra(ds)
     if inputs.return_settings is not None:
         ds = add_return(ds, problem, inputs.return_settings, flown,
                         not_released_message(trajectory, problem) if flown is None else "")

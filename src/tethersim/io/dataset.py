@@ -90,6 +90,7 @@ TENSION_MODES = ("law", "floor", "ceiling", "clipped")
 
 TIME_METADATA = ("s", "time since the start of the run")
 TIME_ORBITS_METADATA = ("1", "time in periods of the reference orbit")
+FREQUENCY_METADATA = ("Hz", "frequency of the spectra")
 
 _UNIT_TOKEN = re.compile(r"^([A-Za-z]+)\^?(?:\(?([+-]?\d+)\)?)?$")
 
@@ -124,6 +125,7 @@ def udunits(unit: str) -> str:
     return " ".join(factors) if factors else "1"
 
 
+@functools.lru_cache(maxsize=512)
 def _unit_suffix(unit: str) -> str:
     """Unit as a part of an attribute name: ``"kg m-1"`` -> ``"kg_per_m"``."""
     numerator: list[str] = []
@@ -274,6 +276,7 @@ def to_dataset(
     derived: Mapping[str, np.ndarray] | None = None,
     derived_metadata: Mapping[str, tuple[str, str]] | None = None,
     engine_note: str = "",
+    spectra: tuple[np.ndarray, Mapping[str, tuple[np.ndarray, str, str]]] | None = None,
 ) -> xr.Dataset:
     """The result of one run as a self-describing Dataset.
 
@@ -298,6 +301,10 @@ def to_dataset(
         Units are rewritten in UDUNITS syntax.
     engine_note : str, optional
         Why the engine differs from the one requested, if it does (``""`` otherwise).
+    spectra : (ndarray, mapping of str to (ndarray, str, str)), optional
+        Variables on a dimension ``frequency``: its values [Hz] and ``{name: (values, units,
+        long_name)}`` (the micro-acceleration spectra,
+        :func:`tethersim.report.spectra.micro_acceleration_spectra`).
 
     Returns
     -------
@@ -332,12 +339,14 @@ def to_dataset(
     l_dot = state[:, names.index("l_dot")]
     variables["exit_tension"] = (np.asarray(trajectory.tension, dtype=float) + 0.5 * problem.params.rho * l_dot**2,
                                  *TRAJECTORY_METADATA["exit_tension"])
-    modes, inverse = np.unique(np.asarray(trajectory.tension_mode).astype(str), return_inverse=True)
-    unknown = set(modes) - set(TENSION_MODES)
-    if unknown:
+    mode_names = np.asarray(trajectory.tension_mode).astype(str).reshape(-1)
+    codes = np.full(mode_names.shape, -1, dtype=np.int32)
+    for code, mode in enumerate(TENSION_MODES):
+        codes[mode_names == mode] = code
+    if (codes < 0).any():
+        unknown = set(mode_names[codes < 0])
         raise ValueError(f"trajectory.tension_mode: unknown modes {sorted(unknown)}; expected {TENSION_MODES}")
-    codes = np.array([TENSION_MODES.index(mode) for mode in modes], dtype=np.int32)
-    variables["tension_mode"] = (codes[inverse.reshape(-1)], *TRAJECTORY_METADATA["tension_mode"])
+    variables["tension_mode"] = (codes, *TRAJECTORY_METADATA["tension_mode"])
     for name in ("control_torque", "control_angular_impulse", "control_impulse", "control_work"):
         variables[name] = (np.asarray(getattr(trajectory, name), dtype=float), *TRAJECTORY_METADATA[name])
     for name, values in derived.items():
@@ -361,6 +370,14 @@ def to_dataset(
         "time_orbits": xr.Variable(("time",), time / problem.orbital_period(),
                                    {"units": TIME_ORBITS_METADATA[0], "long_name": TIME_ORBITS_METADATA[1]}),
     }
+    if spectra is not None:
+        frequency, on_frequency = spectra
+        coords["frequency"] = xr.Variable(("frequency",), frequency, {"units": FREQUENCY_METADATA[0],
+                                                                     "long_name": FREQUENCY_METADATA[1]})
+        for name, (values, units, long_name) in on_frequency.items():
+            if name in data_vars:
+                raise ValueError(f"spectrum {name!r} has the name of another variable")
+            data_vars[name] = xr.Variable(("frequency",), values, {"units": udunits(units), "long_name": long_name})
     attrs = _provenance(trajectory, problem, scenario_text, scenario_sha256, scenario_name, engine_note)
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 

@@ -19,7 +19,7 @@ All functions take plain floats (or numpy arrays) in SI units.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -56,6 +56,7 @@ __all__ = [
     "accelerations",
     "circular_accelerations",
     "derived_outputs",
+    "derived_terms",
     "equations",
     "positions_orbital",
 ]
@@ -224,27 +225,71 @@ def derived_outputs(formulation: str, orbit_kind: str, state: np.ndarray, params
         The keys of :data:`OUTPUT_METADATA`.
     """
     state = np.asarray(state, dtype=float)
-    columns = list(state.T)
+    model = dict(zip(ELLIPTIC_MODEL.names, params.block(ELLIPTIC_MODEL)))
+    out = derived_terms(formulation, orbit_kind, list(state.T), model, tension, np)
+    n = state.shape[0]
+    return {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}
+
+
+def derived_terms(formulation: str, orbit_kind: str, state: Sequence[Any], model: Mapping[str, Any], tension: Any,
+                  ns: Any) -> dict[str, Any]:
+    """The derived outputs of :data:`OUTPUT_METADATA` as expressions in the namespace ``ns``.
+
+    The one definition behind :func:`derived_outputs` (numpy arrays) and its compiled form
+    (heyoka expressions, :mod:`tethersim.integrate.outputs`).
+
+    Parameters
+    ----------
+    formulation : {"paper", "corrected", "coupled"}
+    orbit_kind : {"elliptic", "circular"}
+    state : sequence of 10
+        ``[r, r_dot, theta, theta_dot, l, l_dot, phi, phi_dot, alpha, alpha_dot]`` (SI): arrays
+        or expressions.
+    model : mapping of str
+        The parameters of :data:`ELLIPTIC_MODEL` by name (SI): floats or expressions.
+    tension : array or expression
+        Tension ``P`` [N].
+    ns : namespace
+        Provides ``sin``, ``cos`` and ``sqrt``.
+
+    Returns
+    -------
+    dict of str
+        The keys of :data:`OUTPUT_METADATA`.
+    """
+    columns = list(state)
     column = {name: columns[i] for name, i in ELLIPTIC_STATE.indices.items()}
-    p = params.block(ELLIPTIC_MODEL)
+    p = tuple(model[name] for name in ELLIPTIC_MODEL.names)
     if orbit_kind == "circular":
-        omega = np.sqrt(params.mu / column["r"] ** 3)
-        circular = params.block(MODEL_PARAMETERS["circular"], {"omega": omega})
-        energy = getattr(gen, f"{formulation}_jacobi_integral")([column[n] for n in STATES["circular"]], circular, np)
+        omega = ns.sqrt(model["mu"] / column["r"] ** 3)
+        circular = _block(MODEL_PARAMETERS["circular"], model, {"omega": omega})
+        energy = getattr(gen, f"{formulation}_jacobi_integral")([column[n] for n in STATES["circular"]], circular, ns)
     else:
-        energy = getattr(gen, f"{formulation}_energy")(columns, p, np)
-    x_sc, y_sc, x_end, y_end = positions_orbital(columns, params)
-    out = {
-        "first_integral": getattr(gen, f"{formulation}_first_integral")(columns, p, np),
+        energy = getattr(gen, f"{formulation}_energy")(columns, p, ns)
+    x_sc, y_sc, x_end, y_end = gen.positions_orbital(columns, p, ns)
+    return {
+        "first_integral": getattr(gen, f"{formulation}_first_integral")(columns, p, ns),
         "energy": energy,
-        "tension_power": getattr(gen, f"{formulation}_tension_power")(columns, p, tension, np),
-        "tension_moment": getattr(gen, f"{formulation}_tension_moment")(columns, p, tension, np),
-        "gravity_gradient_moment": getattr(gen, f"{formulation}_gravity_gradient_moment")(columns, p, np),
+        "tension_power": getattr(gen, f"{formulation}_tension_power")(columns, p, tension, ns),
+        "tension_moment": getattr(gen, f"{formulation}_tension_moment")(columns, p, tension, ns),
+        "gravity_gradient_moment": getattr(gen, f"{formulation}_gravity_gradient_moment")(columns, p, ns),
         "spacecraft_vertical_angle": column["phi"] + column["alpha"],
         "x_spacecraft_orbital": x_sc,
         "y_spacecraft_orbital": y_sc,
         "x_end_orbital": x_end,
         "y_end_orbital": y_end,
     }
-    n = state.shape[0]
-    return {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}
+
+
+def _block(layout: Layout, model: Mapping[str, Any], extra: Mapping[str, Any]) -> tuple[Any, ...]:
+    """The values of a model-parameter block by name, from ``extra`` and then ``model``
+    (like :meth:`Parameters.block`, for values that are expressions)."""
+    values = []
+    for name in layout.names:
+        if name in extra:
+            values.append(extra[name])
+        elif name in model:
+            values.append(model[name])
+        else:
+            raise LayoutError(f"the model block needs {name!r}, which is neither a parameter nor given")
+    return tuple(values)

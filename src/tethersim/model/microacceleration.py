@@ -41,6 +41,8 @@ All inputs and outputs are plain numpy float64 arrays in SI units.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -53,12 +55,17 @@ from tethersim.model.parameters import Parameters
 __all__ = [
     "MICROACCELERATION_METADATA",
     "STANDARD_GRAVITY",
+    "acceleration_terms",
     "sensed_acceleration",
+    "sensed_terms",
     "trajectory_accelerations",
 ]
 
 #: Standard gravity g0 (CGPM 1901, exact) [m/s^2], the unit of ``sensed_acceleration_g0``.
 STANDARD_GRAVITY = 9.80665  # m/s^2
+
+#: The namespace :func:`sensed_terms` is evaluated in on arrays.
+_NUMPY = SimpleNamespace(sin=np.sin, cos=np.cos, sqrt=np.sqrt, hypot=np.hypot, atan2=np.arctan2)
 
 #: Units and long names of the keys returned by :func:`sensed_acceleration`.
 MICROACCELERATION_METADATA: dict[str, tuple[str, str]] = {
@@ -107,27 +114,43 @@ def trajectory_accelerations(state: np.ndarray, params: Parameters, tension: np.
     state = _as_state(state)
     n = state.shape[0]
     tension = np.broadcast_to(np.asarray(tension, dtype=float), (n,))
-    columns = list(state.T)
     torque = np.zeros(n) if control_torque is None else np.broadcast_to(np.asarray(control_torque, dtype=float), (n,))
+    model = dict(zip(ELLIPTIC_MODEL.names, params.block(ELLIPTIC_MODEL)))
+    acc = acceleration_terms(formulation, orbit_kind, list(state.T), model, tension, torque, np)
+    return np.column_stack([np.broadcast_to(np.asarray(a, dtype=float), (n,)) for a in acc])
+
+
+def acceleration_terms(formulation: str, orbit_kind: str, state: Sequence[Any], model: Mapping[str, Any],
+                       tension: Any, torque: Any, ns: Any) -> tuple[Any, ...]:
+    """``(r_ddot, theta_ddot, l_ddot, phi_ddot, alpha_ddot)`` as expressions in the namespace ``ns``.
+
+    The one definition behind :func:`trajectory_accelerations` (numpy arrays) and its
+    compiled form (heyoka expressions, :mod:`tethersim.integrate.outputs`): the generated
+    accelerations of the tension plus those of the control torque. ``state`` holds the 10
+    components of the elliptic state, ``model`` the parameters of ``ELLIPTIC_MODEL`` by name,
+    ``ns`` provides ``sin``, ``cos`` and ``sqrt``; the other arguments are those of
+    :func:`trajectory_accelerations`.
+    """
+    columns = list(state)
     if orbit_kind == "elliptic":
-        p = params.block(ELLIPTIC_MODEL)
-        acc = equations(formulation, "elliptic").accelerations(columns, p, tension, np)
-        extra = getattr(gen, f"{formulation}_elliptic_torque_accelerations")(columns, p, torque, np)
+        p = tuple(model[name] for name in ELLIPTIC_MODEL.names)
+        acc = equations(formulation, "elliptic").accelerations(columns, p, tension, ns)
+        extra = getattr(gen, f"{formulation}_elliptic_torque_accelerations")(columns, p, torque, ns)
     elif orbit_kind == "circular":
         eq = equations(formulation, "circular")
         column = dict(zip(ELLIPTIC_STATE.names, columns))
         circular_state = [column[name] for name in eq.layout("state")]
-        circular_params = params.block(eq.layout("parameters"), {"omega": np.sqrt(params.mu / column["r"] ** 3)})
+        circular_params = tuple(ns.sqrt(model["mu"] / column["r"] ** 3) if name == "omega" else model[name]
+                                for name in eq.layout("parameters").names)
         # The orbit's accelerations are zero on a circular orbit; the others by name.
-        circular = dict(zip(eq.layout("outputs").names, eq.accelerations(circular_state, circular_params, tension, np)))
+        circular = dict(zip(eq.layout("outputs").names, eq.accelerations(circular_state, circular_params, tension, ns)))
         torque_part = dict(zip(eq.layout("outputs").names, getattr(gen, f"{formulation}_circular_torque_accelerations")(
-            circular_state, circular_params, torque, np)))
+            circular_state, circular_params, torque, ns)))
         acc = tuple(circular.get(name, 0.0) for name in ELLIPTIC_ACCELERATIONS)
         extra = tuple(torque_part.get(name, 0.0) for name in ELLIPTIC_ACCELERATIONS)
     else:
         raise ValueError(f"orbit_kind = {orbit_kind!r}: expected 'elliptic' or 'circular'")
-    return np.column_stack([np.broadcast_to(np.asarray(a, dtype=float) + np.asarray(b, dtype=float), (n,))
-                            for a, b in zip(acc, extra, strict=True)])
+    return tuple(a + b for a, b in zip(acc, extra, strict=True))
 
 
 def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Parameters,
@@ -201,24 +224,45 @@ def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Pa
                          f"({', '.join(ELLIPTIC_ACCELERATIONS.names)})")
     tension = np.broadcast_to(np.asarray(tension, dtype=float), (n,))
     x1, y1 = (float(c) for c in point_body)
-    r, theta_dot, l, phi, phi_dot, alpha, alpha_dot = (state[:, ELLIPTIC_STATE.index(name)] for name in
-                                                       ("r", "theta_dot", "l", "phi", "phi_dot", "alpha", "alpha_dot"))
     theta_ddot, phi_ddot, alpha_ddot = (accelerations[:, ELLIPTIC_ACCELERATIONS.index(name)] for name in
                                         ("theta_ddot", "phi_ddot", "alpha_ddot"))
-    m1 = params.m1_0 - params.rho * l
+    if control_force is None:
+        x_force, y_force = np.zeros(n), np.zeros(n)
+    else:
+        force = np.broadcast_to(np.asarray(control_force, dtype=float), (n, 2))
+        x_force, y_force = force[:, 0], force[:, 1]
+    model = dict(zip(ELLIPTIC_MODEL.names, params.block(ELLIPTIC_MODEL)))
+    out = sensed_terms(list(state.T), (theta_ddot, phi_ddot, alpha_ddot), model, tension, (x1, y1),
+                       (x_force, y_force), _NUMPY)
+    return {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}
+
+
+def sensed_terms(state: Sequence[Any], angular_accelerations: tuple[Any, Any, Any], model: Mapping[str, Any],
+                 tension: Any, point_body: tuple[Any, Any], control_force: tuple[Any, Any], ns: Any) -> dict[str, Any]:
+    """The outputs of :func:`sensed_acceleration` as expressions in the namespace ``ns``.
+
+    The one definition behind :func:`sensed_acceleration` (numpy arrays) and its compiled
+    form (heyoka expressions, :mod:`tethersim.integrate.outputs`). ``state`` holds the 10
+    components of the elliptic state, ``angular_accelerations`` is ``(theta_ddot, phi_ddot,
+    alpha_ddot)``, ``model`` the parameters of ``ELLIPTIC_MODEL`` by name, ``point_body`` the
+    sensor's ``(x1, y1)`` [m] and ``control_force`` the force along ``(x1, y1)`` [N];
+    ``ns`` provides ``sin``, ``cos``, ``sqrt``, ``hypot`` and ``atan2``.
+    """
+    column = dict(zip(ELLIPTIC_STATE.names, state))
+    r, theta_dot, l, phi, phi_dot, alpha, alpha_dot = (column[name] for name in
+                                                       ("r", "theta_dot", "l", "phi", "phi_dot", "alpha", "alpha_dot"))
+    theta_ddot, phi_ddot, alpha_ddot = angular_accelerations
+    x1, y1 = point_body
+    mu = model["mu"]
+    m1 = model["m1_0"] - model["rho"] * l
     beta = phi + alpha
 
     # Tether pull -P e; e is at angle -alpha from the body axis x1.
-    x_tension = -tension * np.cos(alpha) / m1
-    y_tension = tension * np.sin(alpha) / m1
+    x_tension = -tension * ns.cos(alpha) / m1
+    y_tension = tension * ns.sin(alpha) / m1
 
-    if control_force is None:
-        x_control = np.zeros(n)
-        y_control = np.zeros(n)
-    else:
-        force = np.broadcast_to(np.asarray(control_force, dtype=float), (n, 2))
-        x_control = force[:, 0] / m1
-        y_control = force[:, 1] / m1
+    x_control = control_force[0] / m1
+    y_control = control_force[1] / m1
 
     # Rigid-body kinematics about +z: eps x rho = eps (-y1, x1), w x (w x rho) = -w^2 (x1, y1).
     w = theta_dot + phi_dot + alpha_dot
@@ -227,21 +271,21 @@ def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Pa
     y_rotation = eps * x1 - w**2 * y1
 
     # Gravity gradient at O1: -G rho = (mu / R^3)(rho - 3 u (u . rho)), u the local vertical at O1.
-    x_sc, y_sc, _, _ = gen.positions_orbital(list(state.T), params.block(ELLIPTIC_MODEL), np)
+    x_sc, y_sc, _, _ = gen.positions_orbital(list(state), tuple(model[name] for name in ELLIPTIC_MODEL.names), ns)
     x_planet_to_sc = r + x_sc
-    y_planet_to_sc = np.broadcast_to(np.asarray(y_sc, dtype=float), (n,))
-    distance = np.hypot(x_planet_to_sc, y_planet_to_sc)
-    vertical_angle_body = np.arctan2(y_planet_to_sc, x_planet_to_sc) - beta
-    ux, uy = np.cos(vertical_angle_body), np.sin(vertical_angle_body)
+    y_planet_to_sc = y_sc
+    distance = ns.hypot(x_planet_to_sc, y_planet_to_sc)
+    vertical_angle_body = ns.atan2(y_planet_to_sc, x_planet_to_sc) - beta
+    ux, uy = ns.cos(vertical_angle_body), ns.sin(vertical_angle_body)
     along_vertical = ux * x1 + uy * y1
-    gradient = params.mu / distance**3
+    gradient = mu / distance**3
     x_gradient = gradient * (x1 - 3 * ux * along_vertical)
     y_gradient = gradient * (y1 - 3 * uy * along_vertical)
 
     x_total = x_tension + x_control + x_rotation + x_gradient
     y_total = y_tension + y_control + y_rotation + y_gradient
-    magnitude = np.hypot(x_total, y_total)
-    out: dict[str, Any] = {
+    magnitude = ns.hypot(x_total, y_total)
+    return {
         "x_sensor_body": x_total,
         "y_sensor_body": y_total,
         "sensed_acceleration": magnitude,
@@ -255,7 +299,6 @@ def sensed_acceleration(state: np.ndarray, accelerations: np.ndarray, params: Pa
         "x_gravity_gradient_term_body": x_gradient,
         "y_gravity_gradient_term_body": y_gradient,
     }
-    return {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}
 
 
 def _as_state(state: np.ndarray) -> np.ndarray:

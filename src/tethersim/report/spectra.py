@@ -28,8 +28,10 @@ from typing import Literal
 import numpy as np
 import xarray as xr
 
-__all__ = ["FLATTOP_COEFFICIENTS", "add_micro_acceleration_spectra", "flattop_window", "peak", "rms", "spectrum",
-           "uniform_samples"]
+from tethersim.io.dataset import FREQUENCY_METADATA
+
+__all__ = ["FLATTOP_COEFFICIENTS", "add_micro_acceleration_spectra", "flattop_window",
+           "micro_acceleration_spectra", "peak", "rms", "spectrum", "uniform_samples"]
 
 #: Relative tolerance on the sampling step, against the step [1] (round-off of accumulated times).
 STEP_RTOL = 1e-6  # [1]
@@ -272,6 +274,35 @@ def rms(values: np.ndarray, time: np.ndarray | None = None, *, remove_mean: bool
     return float(np.sqrt(np.trapezoid(v**2, time) / duration))
 
 
+def micro_acceleration_spectra(time: np.ndarray, series: dict[str, tuple[np.ndarray, str]],
+                               step: float) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, str, str]]] | None:
+    """The amplitude spectra :func:`add_micro_acceleration_spectra` adds, as arrays.
+
+    Parameters
+    ----------
+    time : ndarray, shape (n,)
+        Sample times [s].
+    series : dict of str to (ndarray, str)
+        ``{name: (values [m s-2], long name)}`` of the series (``x_sensor_body``, ``y_sensor_body``).
+    step : float
+        Step [s] the samples are linearly resampled on.
+
+    Returns
+    -------
+    (ndarray, dict) or None
+        The frequencies [Hz] and ``{f"{name}_spectrum": (amplitude [m s-2], "m s-2", long
+        name)}``; None for fewer than 16 samples.
+    """
+    if time.size < 16:
+        return None
+    frequency = np.zeros(0)
+    spectra: dict[str, tuple[np.ndarray, str, str]] = {}
+    for name, (values, long_name) in series.items():
+        frequency, amplitude = spectrum(time, values, uneven="resample", step=step)
+        spectra[f"{name}_spectrum"] = (amplitude, "m s-2", f"amplitude spectrum of {long_name}")
+    return frequency, spectra
+
+
 def add_micro_acceleration_spectra(ds: xr.Dataset) -> None:
     """Add the amplitude spectra of the sensed acceleration's body-axis components to a result.
 
@@ -286,8 +317,14 @@ def add_micro_acceleration_spectra(ds: xr.Dataset) -> None:
     if time.size < 16 or "x_sensor_body" not in ds:
         return
     step = float(ds.attrs.get("output_step_s", np.median(np.diff(time))))
-    for name in ("x_sensor_body", "y_sensor_body"):
-        frequency, amplitude = spectrum(time, np.asarray(ds[name].values, dtype=float), uneven="resample", step=step)
-        ds.coords["frequency"] = ("frequency", frequency, {"units": "Hz", "long_name": "frequency of the spectra"})
-        ds[f"{name}_spectrum"] = ("frequency", amplitude, {
-            "units": "m s-2", "long_name": f"amplitude spectrum of {ds[name].attrs.get('long_name', name)}"})
+    result = micro_acceleration_spectra(
+        time, {name: (np.asarray(ds.variables[name].values, dtype=float), ds.variables[name].attrs.get("long_name", name))
+               for name in ("x_sensor_body", "y_sensor_body")}, step)
+    assert result is not None
+    frequency, spectra = result
+    # One update (each assignment to a Dataset merges and aligns all its variables).
+    ds.update(xr.Dataset({name: xr.Variable(("frequency",), values, {"units": units, "long_name": long_name})
+                          for name, (values, units, long_name) in spectra.items()},
+                         coords={"frequency": xr.Variable(("frequency",), frequency,
+                                                          {"units": FREQUENCY_METADATA[0],
+                                                           "long_name": FREQUENCY_METADATA[1]})}))
