@@ -12,7 +12,8 @@ The pipeline calls downward only, each step on the output of the one before:
 4. the derived outputs are computed once (compiled over all samples,
    :mod:`tethersim.integrate.outputs`) and :func:`tethersim.io.dataset.to_dataset` (with
    :func:`tethersim.io.mission_dataset.add_return`) makes the Dataset;
-5. the summary (:mod:`tethersim.report.summaries`) is computed once, from the Dataset.
+5. the summary (:mod:`tethersim.report.summaries`) is computed once, from the arrays the
+   Dataset was made of.
 
 Example
 -------
@@ -50,7 +51,7 @@ from tethersim.mission.settings import ReturnSettings
 from tethersim.model import OUTPUT_METADATA
 from tethersim.model.microacceleration import MICROACCELERATION_METADATA
 from tethersim.report.spectra import micro_acceleration_spectra
-from tethersim.report.summaries import mission_summary, summary
+from tethersim.report.summaries import mission_summary, summary, summary_of
 
 __all__ = ["ENGINES", "FALLBACK_ENGINE", "as_scenario", "simulate"]
 
@@ -246,5 +247,15 @@ def simulate(
         ds = add_return(ds, problem, inputs.return_settings, flown,
                         not_released_message(trajectory, problem) if flown is None else "")
         ds.attrs["mission_summary"] = json.dumps(mission_summary(ds))
-    ds.attrs["summary"] = json.dumps(summary(ds))
+        ds.attrs["summary"] = json.dumps(summary(ds))
+        return ds
+    # The summary of the arrays at hand: the values of the Dataset's variables, not read back.
+    at_hand = {"time": np.asarray(trajectory.time, dtype=float),
+               "time_orbits": ds.variables["time_orbits"].values, "tension": np.asarray(trajectory.tension, dtype=float),
+               "control_impulse": np.asarray(trajectory.control_impulse, dtype=float), **derived}
+    at_hand.update((name, trajectory.state[:, i]) for i, name in enumerate(trajectory.STATE_NAMES))
+    if on_frequency is not None:
+        at_hand["frequency"] = on_frequency[0]
+        at_hand.update((name, values) for name, (values, _, _) in on_frequency[1].items())
+    ds.attrs["summary"] = json.dumps(summary_of(at_hand, ds.attrs))
     return ds

@@ -7,37 +7,57 @@ write them for a person.
 
 from __future__ import annotations
 
+import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from tethersim.integrate.problem import RunStatus
-from tethersim.io.dataset import events_of
 from tethersim.model.microacceleration import STANDARD_GRAVITY
 
-__all__ = ["MODEL_RANGE_LENGTH_OVER_RADIUS", "format_mission_summary", "format_summary", "mission_summary", "summary"]
+__all__ = ["MODEL_RANGE_LENGTH_OVER_RADIUS", "format_mission_summary", "format_summary", "mission_summary", "summary",
+           "summary_of"]
 
 #: ``l / r`` above which a summary says that the run left the model's range: the neglected
 #: third-order gravity (relative size ``l / r``) is then a tenth of the forces or more.
 MODEL_RANGE_LENGTH_OVER_RADIUS = 0.1
 
 
-def _values(ds: xr.Dataset, name: str) -> np.ndarray:
-    """The values of a variable as floats (read from the Variable: no DataArray is built)."""
-    return np.asarray(ds.variables[name].values, dtype=float)
+class _DatasetArrays(Mapping[str, np.ndarray]):
+    """The variables of a Dataset as float arrays, each read once (from its Variable: no
+    DataArray is built)."""
+
+    def __init__(self, ds: xr.Dataset) -> None:
+        self._variables = ds.variables
+        self._read: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        values = self._read.get(name)
+        if values is None:
+            values = self._read[name] = np.asarray(self._variables[name].values, dtype=float)
+        return values
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(str(name) for name in self._variables)
+
+    def __len__(self) -> int:
+        return len(self._variables)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._variables
 
 
-def _largest_magnitude(ds: xr.Dataset, values: np.ndarray) -> tuple[float, float]:
+def _largest_magnitude(time_orbits: np.ndarray, values: np.ndarray) -> tuple[float, float]:
     """Largest ``|values|`` over the finite samples, and its time [orbits] (NaN if none)."""
     magnitude = np.abs(np.asarray(values, dtype=float))
     finite = np.isfinite(magnitude)
     if not finite.any():
         return math.nan, math.nan
     index = int(np.argmax(np.where(finite, magnitude, -np.inf)))
-    return float(magnitude[index]), float(_values(ds, "time_orbits")[index])
+    return float(magnitude[index]), float(time_orbits[index])
 
 
 def summary(ds: xr.Dataset) -> dict[str, Any]:
@@ -77,20 +97,31 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
 
         Extremes ignore non-finite samples (NaN if there are none).
     """
-    code = str(ds.attrs.get("status", "unknown"))
+    return summary_of(_DatasetArrays(ds), ds.attrs)
+
+
+def summary_of(arrays: Mapping[str, np.ndarray], attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`summary` of a result given as its arrays and attributes.
+
+    ``arrays`` maps the names of the result's variables and coordinates (``time``,
+    ``time_orbits``, ``l``, ``phi``, ..., as in the Dataset) to their values; ``attrs`` holds
+    its attributes. For a caller that has the arrays at hand (:func:`tethersim.simulate`).
+    """
+    a = attrs
+    code = str(a.get("status", "unknown"))
     ok = any(status.code == code and status.ok for status in RunStatus)
-    time = _values(ds, "time")
-    time_orbits = _values(ds, "time_orbits")
-    length = _values(ds, "l")
+    time = np.asarray(arrays["time"], dtype=float)
+    time_orbits = np.asarray(arrays["time_orbits"], dtype=float)
+    length = np.asarray(arrays["l"], dtype=float)
     finite_length = length[np.isfinite(length)]
-    phi = _values(ds, "phi")
-    if "spacecraft_vertical_angle" in ds:
-        vertical = _values(ds, "spacecraft_vertical_angle")
+    phi = np.asarray(arrays["phi"], dtype=float)
+    if "spacecraft_vertical_angle" in arrays:
+        vertical = np.asarray(arrays["spacecraft_vertical_angle"], dtype=float)
     else:
-        vertical = phi + _values(ds, "alpha")
-    max_phi, max_phi_time = _largest_magnitude(ds, phi)
-    max_vertical, max_vertical_time = _largest_magnitude(ds, vertical)
-    tension = _values(ds, "tension")
+        vertical = phi + np.asarray(arrays["alpha"], dtype=float)
+    max_phi, max_phi_time = _largest_magnitude(time_orbits, phi)
+    max_vertical, max_vertical_time = _largest_magnitude(time_orbits, vertical)
+    tension = np.asarray(arrays["tension"], dtype=float)
     finite_tension = np.isfinite(tension)
     if finite_tension.any():
         peak_index = int(np.argmax(np.where(finite_tension, tension, -np.inf)))
@@ -98,7 +129,7 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
     else:
         peak_tension, peak_time = math.nan, math.nan
     finite_t = tension[finite_tension]
-    events = events_of(ds)
+    events = json.loads(str(a.get("events", "[]")))
     at_length = [e["time"] for e in events if e["kind"] == "target_length"]
     if at_length:
         deployment_time, basis = float(at_length[-1]), "target_length event"
@@ -109,35 +140,35 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
         deployment_time, basis = float(time[reached[0]]), "first reached 99 % of the largest length"
     else:
         deployment_time, basis = math.nan, "no finite length"
-    period = float(ds.attrs.get("orbital_period_s", math.nan))
+    period = float(a.get("orbital_period_s", math.nan))
     last = time >= time[-1] - period / math.sqrt(3.0) if time.size else np.zeros(0, dtype=bool)
     last_phi = phi[last & np.isfinite(phi)]
     final_swing = 0.5 * float(last_phi.max() - last_phi.min()) if last_phi.size else math.nan
-    vertical_rate = _values(ds, "phi_dot") + _values(ds, "alpha_dot")
-    max_rate, _ = _largest_magnitude(ds, vertical_rate)
-    if "sensed_acceleration" in ds:
-        sensed = _values(ds, "sensed_acceleration")
-        max_sensed, max_sensed_time = _largest_magnitude(ds, sensed)
+    vertical_rate = np.asarray(arrays["phi_dot"], dtype=float) + np.asarray(arrays["alpha_dot"], dtype=float)
+    max_rate, _ = _largest_magnitude(time_orbits, vertical_rate)
+    if "sensed_acceleration" in arrays:
+        sensed = np.asarray(arrays["sensed_acceleration"], dtype=float)
+        max_sensed, max_sensed_time = _largest_magnitude(time_orbits, sensed)
         finite_sensed = sensed[np.isfinite(sensed)]
         rms_sensed = float(np.sqrt(np.mean(finite_sensed**2))) if finite_sensed.size else math.nan
     else:
         max_sensed, max_sensed_time, rms_sensed = math.nan, math.nan, math.nan
     peak_frequency, peak_amplitude = math.nan, math.nan
     for name in ("x_sensor_body_spectrum", "y_sensor_body_spectrum"):
-        if name in ds and ds[name].size > 1:
-            amplitude = _values(ds, name)[1:]  # without the zero frequency
+        if name in arrays and arrays[name].size > 1:
+            amplitude = np.asarray(arrays[name], dtype=float)[1:]  # without the zero frequency
             index = int(np.argmax(amplitude))
             if not amplitude[index] <= peak_amplitude:
                 peak_amplitude = float(amplitude[index])
-                peak_frequency = float(_values(ds, "frequency")[1:][index])
-    impulse = _values(ds, "control_impulse") if "control_impulse" in ds else np.zeros(1)
-    ratio = length / _values(ds, "r")
+                peak_frequency = float(np.asarray(arrays["frequency"], dtype=float)[1:][index])
+    impulse = np.asarray(arrays["control_impulse"], dtype=float) if "control_impulse" in arrays else np.zeros(1)
+    ratio = length / np.asarray(arrays["r"], dtype=float)
     ratio = ratio[np.isfinite(ratio)]
     max_ratio = float(ratio.max()) if ratio.size else math.nan
     return {
-        "scenario_name": str(ds.attrs.get("scenario_name", "")),
+        "scenario_name": str(a.get("scenario_name", "")),
         "status": code,
-        "status_message": str(ds.attrs.get("status_message", code)),
+        "status_message": str(a.get("status_message", code)),
         "ok": ok,
         "duration_s": float(time[-1] - time[0]) if time.size else 0.0,
         "duration_orbits": float(time_orbits[-1] - time_orbits[0]) if time.size else 0.0,
@@ -163,7 +194,7 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
         "micro_acceleration_peak_amplitude_m_per_s2": peak_amplitude,
         "control_impulse_n_m_s": float(impulse[np.isfinite(impulse)][-1]) if np.isfinite(impulse).any() else math.nan,
         "max_length_over_radius": max_ratio,
-        "wall_time_s": float(ds.attrs.get("wall_time_s", math.nan)),
+        "wall_time_s": float(a.get("wall_time_s", math.nan)),
     }
 
 
