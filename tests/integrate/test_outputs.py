@@ -9,6 +9,7 @@ import pytest
 from conftest import ALTITUDE, EARTH, SPACECRAFT
 
 import tethersim
+from tethersim.integrate import outputs
 from tethersim.integrate.outputs import compiled_outputs
 from tethersim.model import FORMULATIONS, OUTPUT_METADATA, Parameters, derived_outputs
 from tethersim.model.microacceleration import (
@@ -85,6 +86,20 @@ def test_compiled_outputs_without_a_torque_are_those_of_a_zero_torque() -> None:
     without = function(state, tension, None, PARAMS, POINT)
     zero = function(state, tension, np.zeros(20), PARAMS, POINT)
     assert all(np.array_equal(without[name], zero[name]) for name in zero)
+
+
+def test_compiled_outputs_read_from_the_disk_cache_equal_the_freshly_compiled_ones(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("TETHERSIM_CACHE_DIR", str(tmp_path))
+    state, tension, torque = samples(20)
+    outputs._memory.cache_clear()
+    try:
+        fresh = compiled_outputs("paper", "circular")(state, tension, torque, PARAMS, POINT)
+        outputs._memory.cache_clear()
+        cached = compiled_outputs("paper", "circular")(state, tension, torque, PARAMS, POINT)
+    finally:
+        outputs._memory.cache_clear()
+    assert len(list(tmp_path.glob("heyoka-*-outputs-*.pickle"))) == 1
+    assert all(np.array_equal(cached[name], fresh[name]) for name in fresh)
 
 
 def test_compiled_outputs_refuse_an_unknown_orbit_kind() -> None:

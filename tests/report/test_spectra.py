@@ -193,3 +193,17 @@ def test_the_default_amplitude_spectrum_does_not_import_scipy_signal() -> None:
             "print('scipy.signal' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_spectra_of_simulate_are_those_added_to_its_result_afterwards() -> None:
+    from pathlib import Path
+
+    from tethersim.report.spectra import add_micro_acceleration_spectra
+    from tethersim.simulation import simulate
+
+    scenario = Path(__file__).resolve().parents[2] / "examples" / "demo.toml"
+    with_spectra = simulate(scenario, spectra=True)
+    added = simulate(scenario)
+    add_micro_acceleration_spectra(added)
+    names = ("frequency", "x_sensor_body_spectrum", "y_sensor_body_spectrum")
+    assert all(with_spectra[name].identical(added[name]) for name in names)
