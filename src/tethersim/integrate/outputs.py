@@ -21,16 +21,15 @@ import functools
 import hashlib
 import os
 import pickle
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from tethersim.integrate.engines import _prune_cache, _source_fingerprint, cache_directory, cache_limit
-from tethersim.model import OUTPUT_METADATA, derived_terms
+from tethersim.model import derived_terms
 from tethersim.model._layouts import ELLIPTIC_MODEL, ELLIPTIC_STATE
-from tethersim.model.microacceleration import MICROACCELERATION_METADATA, acceleration_terms, sensed_terms
+from tethersim.model.microacceleration import acceleration_terms, sensed_terms
 from tethersim.model.parameters import Parameters
 
 __all__ = ["CompiledOutputs", "compiled_outputs"]
@@ -50,10 +49,9 @@ class _HeyokaNamespace:
 
     def __init__(self, hy: Any) -> None:
         self.sin, self.cos, self.sqrt, self.atan2 = hy.sin, hy.cos, hy.sqrt, hy.atan2
-        self._sqrt = hy.sqrt
 
     def hypot(self, x: Any, y: Any) -> Any:
-        return self._sqrt(x * x + y * y)
+        return self.sqrt(x * x + y * y)
 
 
 @dataclass
@@ -89,7 +87,7 @@ class CompiledOutputs:
         inputs[: len(ELLIPTIC_STATE)] = state.T
         inputs[len(ELLIPTIC_STATE)] = tension
         inputs[len(ELLIPTIC_STATE) + 1] = 0.0 if control_torque is None else control_torque
-        values = [*params.block(ELLIPTIC_MODEL), float(point_body[0]), float(point_body[1])]
+        values = [*params.block(ELLIPTIC_MODEL), float(point_body[0]), float(point_body[1])]  # as _PARAMETERS
         pars = np.repeat(np.array(values, dtype=float)[:, None], n, axis=1)
         rows = self.function(inputs, pars=pars)
         out = dict(zip(self.names, rows))
@@ -105,8 +103,8 @@ def _compile(formulation: str, orbit_kind: str) -> CompiledOutputs:
     variables = list(hy.make_vars(*_INPUTS))
     column = dict(zip(_INPUTS, variables))
     state = variables[: len(ELLIPTIC_STATE)]
-    model = {name: hy.par[i] for i, name in enumerate(ELLIPTIC_MODEL.names)}
-    point = (hy.par[len(ELLIPTIC_MODEL)], hy.par[len(ELLIPTIC_MODEL) + 1])
+    model = {name: hy.par[_PARAMETERS.index(name)] for name in ELLIPTIC_MODEL.names}
+    point = (hy.par[_PARAMETERS.index("x1")], hy.par[_PARAMETERS.index("y1")])
     tension, torque = column["tension"], column["control_torque"]
     expressions: dict[str, Any] = dict(derived_terms(formulation, orbit_kind, state, model, tension, ns))
     acc = dict(zip(("r_ddot", "theta_ddot", "l_ddot", "phi_ddot", "alpha_ddot"),
@@ -115,7 +113,7 @@ def _compile(formulation: str, orbit_kind: str) -> CompiledOutputs:
                           (0.0, 0.0), ns)
     expressions.update({name: value for name, value in sensed.items() if name not in _ZERO})
     names = tuple(expressions)
-    # A constant or a bare variable is still an expression of the inputs for cfunc.
+    # An output that is a plain number (none is on these formulations) becomes a constant expression.
     function = hy.cfunc([hy.expression(e) if isinstance(e, (int, float)) else e for e in expressions.values()],
                         variables)
     return CompiledOutputs(formulation, orbit_kind, names, function)
@@ -147,11 +145,8 @@ def _memory(formulation: str, orbit_kind: str) -> CompiledOutputs:
 
 def compiled_outputs(formulation: str, orbit_kind: str) -> CompiledOutputs:
     """The compiled derived outputs of ``formulation`` on an ``orbit_kind`` orbit (from the
-    memory or disk cache, else compiled: about a second)."""
+    memory or disk cache, else compiled: 0.2-1 s)."""
     if orbit_kind not in ("elliptic", "circular"):
         raise ValueError(f"orbit_kind = {orbit_kind!r}: expected 'elliptic' or 'circular'")
     return _memory(formulation, orbit_kind)
 
-
-#: Every name a compiled function returns, with its units and long name.
-METADATA: Mapping[str, tuple[str, str]] = {**OUTPUT_METADATA, **MICROACCELERATION_METADATA}
