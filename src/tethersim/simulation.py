@@ -187,7 +187,7 @@ def simulate(
     spectra : bool, optional
         Also add the amplitude spectra of the micro-accelerations
         (:func:`tethersim.report.spectra.add_micro_acceleration_spectra`; ``tethersim run``
-        does). Off by default: they cost about a run of the demo (two resamplings and FFTs).
+        does). Off by default: two resamplings and FFTs, about half a warm run of the demo.
 
     Returns
     -------

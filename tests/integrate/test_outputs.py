@@ -25,12 +25,12 @@ POINT = (0.4, -0.3)  # m, a sensor off the centre of mass (every term of the sen
 
 # Both paths evaluate the same expressions in float64; they differ only in the order heyoka
 # gives the terms of its sums and products and in the last bits of sin, cos, atan2 and
-# sqrt(x^2 + y^2) (numpy: hypot). Each output is a chain of at most a few hundred rounded
-# operations (the longest generated accelerations), each off by at most eps/2 = 1.1e-16 of
-# its own magnitude, and the terms of these outputs are no larger than about ten times the
-# series' largest value (positions: r ~ 7e6 m against 2e4 m enters only through the
-# difference r + x_sc - r in the gravity gradient, whose terms are ~1e-6 m/s^2 like the
-# result). 300 operations x 1.1e-16 x 10 = 3.3e-13 of the series' largest magnitude.
+# sqrt(x^2 + y^2) (numpy: hypot). Reordering a chain of n rounded operations changes its
+# result by at most about n eps times the largest intermediate magnitude. The longest chains
+# are the generated accelerations (~300 operations; eps = 2.2e-16), and on these samples no
+# intermediate exceeds about 5 times the series' largest value (the outputs are not small
+# differences of large terms). 300 x 2.2e-16 x 5 = 3.3e-13 of the series' largest magnitude;
+# the differences seen on the bundled examples are at most 2.3e-15 of it.
 RTOL_SCALE = 3.3e-13  # [1]
 
 

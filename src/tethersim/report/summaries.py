@@ -87,7 +87,7 @@ def summary(ds: xr.Dataset) -> dict[str, Any]:
         - ``rms_sensed_acceleration_m_per_s2``: RMS of the sensed magnitude over the samples;
         - ``micro_acceleration_peak_frequency_hz`` and ``..._amplitude_m_per_s2``: the largest
           peak (zero frequency excluded) of the body-axis spectra, when the result has them
-          (:func:`tethersim.simulation.add_micro_acceleration_spectra`), else NaN;
+          (:func:`tethersim.report.spectra.add_micro_acceleration_spectra`), else NaN;
         - ``control_impulse_n_m_s``: ``int |M_c| dt`` over the run (0 without control);
         - ``max_length_over_radius``: largest ``l / r``. The model's gravity is second order
           in ``l / r``; the neglected third-order terms change the tension and the libration
