@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import os
-import pickle
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from tethersim.integrate.engines import _prune_cache, _source_fingerprint, cache_directory, cache_limit
+from tethersim.integrate.cache import DiskCache, host_identity
+from tethersim.integrate.engines import _source_fingerprint
 from tethersim.model import derived_terms
 from tethersim.model._layouts import ELLIPTIC_MODEL, ELLIPTIC_STATE
 from tethersim.model.microacceleration import acceleration_terms, sensed_terms
@@ -121,25 +120,17 @@ def _compile(formulation: str, orbit_kind: str) -> CompiledOutputs:
 
 @functools.cache
 def _memory(formulation: str, orbit_kind: str) -> CompiledOutputs:
-    key = hashlib.sha256(f"{_source_fingerprint()}|outputs|{formulation}|{orbit_kind}".encode()).hexdigest()[:24]
-    path = cache_directory() / f"heyoka-{_source_fingerprint()}-outputs-{key}.pickle"
-    if path.exists():
-        try:
-            compiled = pickle.loads(path.read_bytes())
-            if isinstance(compiled, CompiledOutputs):
-                os.utime(path)
-                return compiled
-        except Exception:  # a corrupt or incompatible cache entry is rebuilt
-            pass
+    text = f"{_source_fingerprint()}|{host_identity()}|outputs|{formulation}|{orbit_kind}"
+    key = hashlib.sha256(text.encode()).hexdigest()[:24]
+    name = f"heyoka-{_source_fingerprint()}-outputs-{key}.pickle"
+    disk = DiskCache.open()  # checks the folder and the environment (CacheError)
+    if disk is not None:
+        loaded = disk.load(name)  # checked before it is unpickled
+        if isinstance(loaded, CompiledOutputs):
+            return loaded
     compiled = _compile(formulation, orbit_kind)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_bytes(pickle.dumps(compiled))
-        tmp.replace(path)
-        _prune_cache(path.parent, path, cache_limit())
-    except OSError:
-        pass  # caching is an optimisation; a read-only home is not an error
+    if disk is not None:
+        disk.store(name, compiled, current=f"heyoka-{_source_fingerprint()}-")
     return compiled
 
 
