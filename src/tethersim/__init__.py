@@ -20,7 +20,7 @@ try:
 except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
-__all__ = ["Scenario", "ScenarioError", "__version__", "simulate"]
+__all__ = ["Scenario", "ScenarioError", "__version__", "simulate", "sweep"]
 
 
 def __getattr__(name: str) -> Any:
@@ -32,4 +32,8 @@ def __getattr__(name: str) -> Any:
         from tethersim.simulation import simulate
 
         return simulate
+    if name == "sweep":
+        from tethersim.study import sweep
+
+        return sweep
     raise AttributeError(f"module 'tethersim' has no attribute {name!r}")

@@ -1,4 +1,4 @@
-"""Command-line interface: ``tethersim run | validate | plot | compare | info``.
+"""Command-line interface: ``tethersim run | validate | plot | compare | sweep | info``.
 
 Commands
 --------
@@ -12,6 +12,11 @@ Commands
     Write the figures of a result file.
 ``compare RESULT... -o FIG.png -v VARIABLE...``
     Chosen variables of several result files on common axes.
+``sweep STUDY -o OUT.zarr [--resume] [--force] [--workers N | --scheduler ADDRESS] [--case K]``
+    Run every case of a study (grids and dispersions of a scenario's fields) on Dask
+    distributed (``--workers 0``: in this process), writing each chunk of cases to a zarr store
+    as it finishes; ``--resume`` finishes an interrupted study; ``--case K`` runs one case alone.
+    A case that fails is recorded with its status; ``sweep`` exits 0 once every case is recorded.
 ``info``
     Versions, formulations, laws, attitude controllers, engines and the compile cache.
 
@@ -324,6 +329,78 @@ def compare(
         typer.echo(f"wrote {write_comparison(datasets, labels, list(variable), output)}")
 
 
+def _study_error_type() -> type[BaseException]:
+    from tethersim.io.study import StudyError
+
+    return StudyError
+
+
+@app.command()
+def sweep(
+    ctx: typer.Context,
+    study: Annotated[Path, typer.Argument(help="Study file (TOML).")],
+    output: Annotated[Optional[Path], typer.Option(
+        "--output", "-o", help="Zarr store of the results (with --case: a netCDF file of that case's run).")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Finish the study of an existing store: run only the "
+                                                          "cases its manifest does not list.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
+    workers: Annotated[Optional[int], typer.Option(
+        "--workers", min=0, help="Local Dask worker processes (default: one per core); 0 runs the cases in this "
+                                 "process.")] = None,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="Address (tcp://host:8786) or scheduler file of an existing Dask cluster.")] = None,
+    chunk: Annotated[int, typer.Option("--chunk", min=1, help="Cases per chunk of the store (written together).")] = 16,
+    case: Annotated[Optional[int], typer.Option(
+        "--case", min=0, help="Run this case alone, in this process, and print it (the same numbers as in the "
+                              "whole study).")] = None,
+    debug: DebugOption = False,
+) -> None:
+    """Run every case of a study (grids, dispersions) and write the results to a zarr store."""
+    with _reported_errors(_debug_requested(ctx, debug)):
+        if not study.is_file():
+            raise InputError(f"study file not found: {study}")
+        from tethersim.study import load_study, run_one
+        from tethersim.study.store import StoreError
+
+        try:
+            loaded = load_study(study)
+        except _study_error_type() as exc:
+            errors = list(getattr(exc, "errors", [])) or [str(exc)]
+            _echo_error(f"{study} is not a valid study ({len(errors)} problem{'s' if len(errors) != 1 else ''}):")
+            for line in errors:
+                typer.echo(f"  {line}", err=True)
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        if case is not None:
+            if output is not None:
+                raise InputError("--case prints one case; -o is the store of the whole study")
+            if case >= loaded.n_cases:
+                raise InputError(f"--case {case}: the study {loaded.name!r} has cases 0 to {loaded.n_cases - 1}")
+            result = run_one(loaded, case)
+            for path, value in loaded.case_values(case).items():
+                typer.echo(f"{path} = {value!r}")
+            typer.echo(f"status = {result.status!r}  # {result.status_message}")
+            if result.mission_status:
+                typer.echo(f"mission_status = {result.mission_status!r}  # {result.mission_status_message}")
+            for name, value in result.metrics.items():
+                typer.echo(f"{name} = {value!r}")
+            return
+        if output is None:
+            raise InputError("give the store to write with -o OUT.zarr (or --case K to run one case)")
+        if not output.parent.is_dir():
+            raise InputError(f"output {output}: the folder {output.parent} does not exist")
+        from tethersim.study import sweep as run_sweep
+
+        try:
+            ds = run_sweep(loaded, output, workers=workers, scheduler=scheduler, resume=resume, force=force,
+                           chunk=chunk)
+        except StoreError as exc:
+            raise InputError(str(exc)) from None
+        statuses = [str(s) for s in ds["status"].values]
+        counts = {code: statuses.count(code) for code in dict.fromkeys(statuses)}
+        typer.echo(f"{loaded.name}: {ds.sizes['case']} cases; " + ", ".join(f"{n} {code}" for code, n in counts.items()))
+        typer.echo(f"wrote {output}")
+
+
 def _distribution_version(name: str) -> str:
     try:
         return package_version(name)
@@ -336,7 +413,8 @@ def info_lines() -> list[str]:
     from tethersim.io.dataset import tethersim_version
 
     lines = [f"tethersim {tethersim_version()}", f"python {platform.python_version()} ({sys.executable})"]
-    packages = ["heyoka", "numpy", "scipy", "xarray", "h5netcdf", "h5py", "matplotlib", "pydantic", "pint", "typer"]
+    packages = ["heyoka", "numpy", "scipy", "xarray", "h5netcdf", "h5py", "matplotlib", "pydantic", "pint", "typer", "dask",
+                "distributed", "zarr"]
     lines.append("packages: " + ", ".join(f"{name} {_distribution_version(name)}" for name in packages))
     from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS
     from tethersim.integrate.problem import FORMULATIONS, Problem, SolverSettings

@@ -26,10 +26,31 @@ from __future__ import annotations
 import functools
 import math
 import re
+import sys
 import tokenize
 from typing import cast
 
-import pint
+
+def _import_pint() -> None:
+    """Import pint without letting it import dask.
+
+    pint imports ``dask.base`` when dask is installed (it does for studies), to recognise dask
+    arrays, which tethersim never gives it: 0.9-1.4 s of every run's start on a shared machine.
+    With ``sys.modules["dask"]`` set to None while pint is imported, pint finds no dask; the
+    entry is removed afterwards, and a dask imported before is left alone.
+    """
+    hidden = "dask" not in sys.modules
+    if hidden:
+        sys.modules["dask"] = None  # type: ignore[assignment]
+    try:
+        import pint  # noqa: F401
+    finally:
+        if hidden and sys.modules.get("dask", 0) is None:
+            del sys.modules["dask"]
+
+
+_import_pint()
+import pint  # noqa: E402 - imported by _import_pint, without dask
 
 from tethersim.integrate.engines import cache_directory
 

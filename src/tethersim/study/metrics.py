@@ -1,0 +1,126 @@
+"""What a study keeps of each case: the numbers of the run summary and, for a return, of the
+mission summary, with the landing point's offsets from the nominal case's landing.
+
+The names are those of :func:`tethersim.report.summaries.summary` and
+:func:`~tethersim.report.summaries.mission_summary`, whose suffixes give the unit
+(:data:`METRIC_UNITS`). The wall time of a run is left out: it differs from run to run, and a
+study's results are the same numbers however and wherever its cases ran.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["LandingFrame", "METRIC_UNITS", "RUN_METRICS", "RETURN_METRICS", "case_metrics", "landing_offsets",
+           "metric_names", "metric_unit"]
+
+#: The metrics of the run summary (the numbers of :func:`tethersim.report.summaries.summary`,
+#: without the wall time and the micro-acceleration spectra, which a study does not compute).
+RUN_METRICS = (
+    "duration_s", "duration_orbits", "n_samples", "n_events", "final_length_m", "max_abs_phi_deg",
+    "max_abs_phi_time_orbits", "max_abs_vertical_angle_deg", "max_abs_vertical_angle_time_orbits", "peak_tension_n",
+    "peak_tension_time_orbits", "final_tension_n", "deployment_time_s", "final_swing_amplitude_deg",
+    "max_abs_vertical_rate_deg_per_s", "max_sensed_acceleration_m_per_s2", "max_sensed_acceleration_g0",
+    "max_sensed_acceleration_time_orbits", "rms_sensed_acceleration_m_per_s2", "control_impulse_n_m_s",
+    "max_length_over_radius",
+)
+
+#: The metrics of a return: the numbers of :func:`tethersim.report.summaries.mission_summary`
+#: and the landing's offsets from the nominal landing (:func:`landing_offsets`).
+RETURN_METRICS = (
+    "release_time_s", "release_length_m", "release_angle_deg", "release_angle_rate_deg_per_s",
+    "release_velocity_deficit_m_per_s", "release_geodetic_altitude_m", "capsule_perigee_geodetic_altitude_m",
+    "capsule_apogee_geodetic_altitude_m", "entry_speed_m_per_s", "entry_flight_path_angle_deg",
+    "peak_deceleration_g0", "peak_deceleration_geodetic_altitude_m", "peak_heat_flux_w_per_m2",
+    "peak_heat_flux_geodetic_altitude_m", "flight_time_s", "downrange_m", "landing_latitude_deg",
+    "landing_longitude_deg", "landing_ground_rate_m_per_s", "landing_time_rate",
+    "downrange_from_nominal_m", "crossrange_from_nominal_m",
+)
+
+#: The unit (UDUNITS) of a metric from the suffix of its name, longest suffix first.
+METRIC_UNITS = (
+    ("_m_per_s2", "m s-2"), ("_m_per_s", "m s-1"), ("_deg_per_s", "degree s-1"), ("_w_per_m2", "W m-2"),
+    ("_n_m_s", "N m s"), ("_deg", "degree"), ("_orbits", "1"), ("_g0", "1"), ("_rate", "1"), ("_n", "N"),
+    ("_s", "s"), ("_m", "m"), ("n_samples", "1"), ("n_events", "1"), ("_over_radius", "1"),
+)
+
+
+def metric_unit(name: str) -> str:
+    """The unit of metric ``name``, from its suffix (:data:`METRIC_UNITS`)."""
+    for suffix, unit in METRIC_UNITS:
+        if name.endswith(suffix):
+            return unit
+    raise KeyError(f"metric {name!r}: no unit is known for its suffix")
+
+
+def metric_names(is_return: bool) -> tuple[str, ...]:
+    """Every metric of a study of a deployment (``is_return`` false) or of a return."""
+    return RUN_METRICS + (RETURN_METRICS if is_return else ())
+
+
+@dataclass(frozen=True)
+class LandingFrame:
+    """The nominal landing point and the direction of the nominal flight there, on the mean sphere.
+
+    Attributes
+    ----------
+    up : ndarray (3,)
+        Unit vector of the nominal landing point (Earth-fixed) [1].
+    downrange : ndarray (3,)
+        Unit vector at that point along the great circle from the point under the release
+        through the landing, away from the release [1].
+    radius : float
+        Mean radius of the Earth [m].
+    """
+
+    up: np.ndarray
+    downrange: np.ndarray
+    radius: float
+
+    @classmethod
+    def from_points(cls, release: tuple[float, float], landing: tuple[float, float], radius: float) -> LandingFrame:
+        """From the (latitude, longitude) [rad] of the point under the release and of the landing."""
+        start, end = _unit(*release), _unit(*landing)
+        along = start - (start @ end) * end  # towards the release, in the plane tangent at the landing
+        return cls(end, -along / np.linalg.norm(along), float(radius))
+
+
+def _unit(latitude: float, longitude: float) -> np.ndarray:
+    return np.array([math.cos(latitude) * math.cos(longitude), math.cos(latitude) * math.sin(longitude),
+                     math.sin(latitude)])
+
+
+def landing_offsets(frame: LandingFrame, latitude: float, longitude: float) -> tuple[float, float]:
+    """Downrange and crossrange [m] of a landing point from the nominal one.
+
+    Arcs of the mean sphere (as the result's ``capsule_downrange``): downrange along the
+    nominal flight's great circle (positive beyond the nominal landing), crossrange across it
+    (positive to the right of the flight). The latitude is taken as a spherical latitude, as
+    the mean sphere does.
+    """
+    point = _unit(latitude, longitude)
+    right = np.cross(frame.downrange, frame.up)
+    height = float(point @ frame.up)
+    return (frame.radius * math.atan2(float(point @ frame.downrange), height),
+            frame.radius * math.atan2(float(point @ right), height))
+
+
+def case_metrics(summary: Mapping[str, Any], mission: Mapping[str, Any] | None, frame: LandingFrame | None,
+                 landing: tuple[float, float] | None) -> dict[str, float]:
+    """The metrics of one case from its run summary and (a return) its mission summary; ``landing``
+    is the (latitude, longitude) [rad] of its landing (None: it did not land)."""
+    out = {name: float(summary.get(name, math.nan)) for name in RUN_METRICS}
+    if mission is None:
+        return out
+    for name in RETURN_METRICS[:-2]:
+        out[name] = float(mission.get(name, math.nan))
+    down, cross = math.nan, math.nan
+    if frame is not None and landing is not None:
+        down, cross = landing_offsets(frame, *landing)
+    out["downrange_from_nominal_m"], out["crossrange_from_nominal_m"] = down, cross
+    return out
