@@ -51,11 +51,10 @@ import copy
 import difflib
 import functools
 import hashlib
-import itertools
 import math
 import re
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -65,7 +64,7 @@ from pydantic import Field, StrictInt, ValidationError
 
 from tethersim.integrate.problem import END_QUANTITIES
 from tethersim.io.scenario import Scenario, ScenarioError
-from tethersim.io.scenario.fields import _number, _Quantity, _toml
+from tethersim.io.scenario.fields import _Quantity, _toml
 from tethersim.io.scenario.messages import _explain_in_table, _message, _PATH_PART, _PYDANTIC_REASONS, _suggestion
 from tethersim.io.scenario.tables import RELEASE_CONDITIONS, PhaseEndTable, ReleaseTable, _Table
 from tethersim.io.units import DIMENSIONLESS, UnitError, to_si
@@ -356,10 +355,10 @@ class Study:
         paths = [*(f"grid[{i}].path" for i in range(len(tables.grid))),
                  *(f"dispersion[{i}].path" for i in range(len(tables.dispersion)))]
         seen: dict[str, str] = {}
-        for field, table in zip(paths, [*tables.grid, *tables.dispersion]):
-            if table.path in seen:
-                messages.append(_message(document, [field], f"varied twice; {seen[table.path]} varies it already"))
-            seen.setdefault(table.path, field)
+        for field, varied in zip(paths, [*(t.path for t in tables.grid), *(t.path for t in tables.dispersion)]):
+            if varied in seen:
+                messages.append(_message(document, [field], f"varied twice; {seen[varied]} varies it already"))
+            seen.setdefault(varied, field)
         info = tables.study
         if tables.dispersion and info.seed is None:
             messages.append("study.seed: missing; [[dispersion]] needs the seed of the draws (an integer >= 0)")
@@ -640,7 +639,3 @@ def variable_name(path: str) -> str:
     """The name of the Dataset variable of a varied path: ``phases[1].tension.a`` -> ``phases_1_tension_a``."""
     return _UNSAFE.sub("_", path).strip("_")
 
-
-def grid_product(axes: Sequence[GridAxis]) -> list[tuple[float, ...]]:
-    """Every point of a grid, the first axis varying slowest (as :meth:`Study.case_values` numbers them)."""
-    return list(itertools.product(*(axis.values for axis in axes)))
