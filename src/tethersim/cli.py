@@ -54,7 +54,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version as package_version
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn, Optional
 
 import typer
 
@@ -335,12 +335,21 @@ def _study_error_type() -> type[BaseException]:
     return StudyError
 
 
+def _echo_study_errors(study: Path, exc: BaseException) -> NoReturn:
+    """Print every error of an invalid study, one a line, and exit with the bad-input code."""
+    errors = [str(e) for e in getattr(exc, "errors", [])] or [str(exc)]
+    _echo_error(f"{study} is not a valid study ({len(errors)} problem{'s' if len(errors) != 1 else ''}):")
+    for line in errors:
+        typer.echo(f"  {line}", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT) from None
+
+
 @app.command()
 def sweep(
     ctx: typer.Context,
     study: Annotated[Path, typer.Argument(help="Study file (TOML).")],
     output: Annotated[Optional[Path], typer.Option(
-        "--output", "-o", help="Zarr store of the results (with --case: a netCDF file of that case's run).")] = None,
+        "--output", "-o", help="Zarr store of the results, written chunk by chunk.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Finish the study of an existing store: run only the "
                                                           "cases its manifest does not list.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
@@ -362,20 +371,22 @@ def sweep(
         from tethersim.study import load_study, run_one
         from tethersim.study.store import StoreError
 
+        study_error = _study_error_type()
         try:
             loaded = load_study(study)
-        except _study_error_type() as exc:
-            errors = list(getattr(exc, "errors", [])) or [str(exc)]
-            _echo_error(f"{study} is not a valid study ({len(errors)} problem{'s' if len(errors) != 1 else ''}):")
-            for line in errors:
-                typer.echo(f"  {line}", err=True)
-            raise typer.Exit(EXIT_BAD_INPUT) from None
+        except study_error as exc:
+            _echo_study_errors(study, exc)
+        if scheduler is not None and workers is not None:
+            raise InputError("--workers starts a local cluster, --scheduler uses an existing one: give one of them")
         if case is not None:
             if output is not None:
                 raise InputError("--case prints one case; -o is the store of the whole study")
             if case >= loaded.n_cases:
                 raise InputError(f"--case {case}: the study {loaded.name!r} has cases 0 to {loaded.n_cases - 1}")
-            result = run_one(loaded, case)
+            try:
+                result = run_one(loaded, case)
+            except study_error as exc:
+                _echo_study_errors(study, exc)
             for path, value in loaded.case_values(case).items():
                 typer.echo(f"{path} = {value!r}")
             typer.echo(f"status = {result.status!r}  # {result.status_message}")
@@ -395,6 +406,8 @@ def sweep(
                            chunk=chunk)
         except StoreError as exc:
             raise InputError(str(exc)) from None
+        except study_error as exc:
+            _echo_study_errors(study, exc)
         statuses = [str(s) for s in ds["status"].values]
         counts = {code: statuses.count(code) for code in dict.fromkeys(statuses)}
         typer.echo(f"{loaded.name}: {ds.sizes['case']} cases; " + ", ".join(f"{n} {code}" for code, n in counts.items()))

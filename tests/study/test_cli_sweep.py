@@ -46,3 +46,9 @@ def test_case_prints_the_numbers_of_the_store(study_file: Path, tmp_path: Path) 
 
 def test_a_case_beyond_the_study_exits_2(study_file: Path) -> None:
     assert runner.invoke(cli.app, ["sweep", str(study_file), "--case", "2"]).exit_code == 2
+
+
+def test_workers_and_a_scheduler_together_exit_2(study_file: Path, tmp_path: Path) -> None:
+    outcome = runner.invoke(cli.app, ["sweep", str(study_file), "-o", str(tmp_path / "out.zarr"), "--workers", "2",
+                                      "--scheduler", "tcp://127.0.0.1:1"])
+    assert outcome.exit_code == 2
