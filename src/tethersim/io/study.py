@@ -457,8 +457,8 @@ class Study:
         return Scenario.from_dict(self.case_document(case), source=self.scenario_source)
 
     def nominal_scenario(self) -> Scenario:
-        """The nominal scenario, as the study names it."""
-        return Scenario.from_text(self.scenario_text, source=self.scenario_source)
+        """The nominal scenario, read from its document as every case's is."""
+        return Scenario.from_dict(self.scenario_document, source=self.scenario_source)
 
 
 def _nominal(given: str | dict[str, Any], base: Path, source: str) -> tuple[Scenario, str, str, dict[str, Any]]:

@@ -126,8 +126,9 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[_Serial | 
         return
     from distributed import Client, LocalCluster
 
+    # The dashboard on loopback at a free port (None still starts one, at :8787).
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.WARNING)
+                           dashboard_address="127.0.0.1:0", silence_logs=logging.WARNING)
     try:
         with Client(cluster) as client:
             yield _Dask(client)
