@@ -12,7 +12,7 @@ tethersim.model`` stays light and the command's entry point (:mod:`tethersim.con
 its signal handlers within milliseconds of the start.
 """
 
-__all__ = ["Scenario", "ScenarioError", "__version__", "simulate"]
+__all__ = ["Scenario", "ScenarioError", "__version__", "simulate", "sweep"]
 
 
 def __getattr__(name: str):  # returns Any, unannotated: importing typing would slow the start
@@ -31,4 +31,8 @@ def __getattr__(name: str):  # returns Any, unannotated: importing typing would 
         from tethersim.simulation import simulate
 
         return simulate
+    if name == "sweep":
+        from tethersim.study import sweep
+
+        return sweep
     raise AttributeError(f"module 'tethersim' has no attribute {name!r}")
