@@ -18,10 +18,13 @@ Commands
 Exit codes
 ----------
 0
-    Success (``run``: the run ended as the scenario intended: end time, target or minimum length).
+    Success (``run``: the run ended as the scenario intended: ``completed``, ``target_reached``,
+    ``phases_complete``, ``retracted`` or ``released``).
 1
-    ``run`` only: the run ended early in a failure status (slack tether, spent spacecraft mass, non-finite state,
-    step limit, integrator failure). The result is still written: failure is data.
+    ``run`` only: the run ended early in a failure status (``slack``, ``mass_exhausted``,
+    ``below_surface``: a body reached the surface, ``length_ratio``: the tether left the model's
+    range, ``non_finite``, ``step_limit``, ``wall_time_limit``, ``failed``). The result is still
+    written: failure is data.
 2
     Bad input: an invalid scenario (every error is printed, one a line), a missing file, an
     output folder that does not exist, wrong options.
@@ -43,6 +46,7 @@ import enum
 import json
 import platform
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -186,7 +190,10 @@ def _check_output(path: Path, scenario: Path, what: str) -> None:
 class _ProgressBar:
     """Progress callback that shows a rich progress bar once a run has lasted ``delay`` s.
 
-    Nothing is shown when ``enabled`` is false (standard output is not a terminal).
+    The bar appears after ``delay`` s even when the run has reported nothing yet (a compile,
+    a first step that takes long, a run whose steps have collapsed): a timer starts it, and
+    its elapsed time keeps moving while the fraction does not. Nothing is shown when
+    ``enabled`` is false (standard output is not a terminal).
     """
 
     def __init__(self, enabled: bool, delay: float = PROGRESS_DELAY) -> None:
@@ -195,27 +202,49 @@ class _ProgressBar:
         self._start = time.monotonic()
         self._progress: Progress | None = None
         self._task: TaskID | None = None
+        self._fraction = 0.0
+        self._closed = False
+        self._lock = threading.Lock()
+        self._timer: threading.Timer | None = None
+        if enabled:
+            self._timer = threading.Timer(delay, self._show)
+            self._timer.daemon = True
+            self._timer.start()
+
+    def _show(self) -> None:
+        """Start the bar at the fraction reached so far (from the timer or a report)."""
+        with self._lock:
+            if self._progress is not None or self._closed:
+                return
+            from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn,
+                                       TimeRemainingColumn)
+
+            self._progress = Progress(TextColumn("integrating"), BarColumn(), TaskProgressColumn(),
+                                      TimeElapsedColumn(), TimeRemainingColumn(), transient=True)
+            self._progress.start()
+            self._task = self._progress.add_task("integrating", total=1.0, completed=self._fraction)
 
     def __call__(self, fraction: float) -> None:
         if not self.enabled:
             return
+        self._fraction = min(max(float(fraction), 0.0), 1.0)
         if self._progress is None:
             if time.monotonic() - self._start < self.delay:
                 return
-            from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
-
-            self._progress = Progress(TextColumn("integrating"), BarColumn(), TaskProgressColumn(),
-                                      TimeRemainingColumn(), transient=True)
-            self._progress.start()
-            self._task = self._progress.add_task("integrating", total=1.0)
-        assert self._task is not None
-        self._progress.update(self._task, completed=min(max(float(fraction), 0.0), 1.0))
+            self._show()
+        with self._lock:
+            if self._progress is not None and self._task is not None:
+                self._progress.update(self._task, completed=self._fraction)
 
     def close(self) -> None:
-        """Remove the bar from the terminal."""
-        if self._progress is not None:
-            self._progress.stop()
-            self._progress = None
+        """Remove the bar from the terminal (and stop the timer that would start it)."""
+        if self._timer is not None:
+            self._timer.cancel()
+        with self._lock:
+            self._closed = True
+            if self._progress is not None:
+                self._progress.stop()
+                self._progress = None
 
 
 @app.command()

@@ -20,6 +20,7 @@ import hashlib
 import math
 import os
 import pickle
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,7 +47,7 @@ class SegmentResult:
     states : ndarray (n, k)
     stop : str
         ``"end"``, the name of an event of :meth:`PhaseSystem.events`, ``"non_finite"``,
-        ``"step_limit"`` or ``"failed"``.
+        ``"step_limit"``, ``"wall_time_limit"`` or ``"failed"``.
     stop_time : float
     stop_state : ndarray (k,)
     n_steps : int
@@ -281,7 +282,8 @@ class HeyokaEngine:
     def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: ArrayLike, t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
                   scaled_grid: Iterable[float] | None = None, max_steps: int | None = None,
-                  step_callback: Callable[[float], None] | None = None) -> SegmentResult:
+                  step_callback: Callable[[float], None] | None = None,
+                  deadline: float | None = None) -> SegmentResult:
         """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at any event.
 
         All events of the compiled integrator are armed (``armed`` is for the scipy engine;
@@ -293,7 +295,8 @@ class HeyokaEngine:
         over parts of one grid. ``max_steps`` replaces the engine's step limit for this call
         (the caller's budget for the rest of a run). ``step_callback(t)``, if given, is called
         after each step with the time reached (heyoka's step callback: the steps are the same
-        with and without it).
+        with and without it). ``deadline``, if given, is the ``time.perf_counter()`` after which
+        the propagation stops (``"wall_time_limit"``), checked by the same callback after each step.
         """
         compiled = self._compiled(system, len(pars))
         ta = compiled.integrator
@@ -310,12 +313,16 @@ class HeyokaEngine:
         full_grid = [ta.time]
         full_grid += scaled_grid if scaled_grid is not None else (np.asarray(grid, dtype=float) / T).tolist()
         limit = self.max_steps if max_steps is None else max_steps
-        if step_callback is None:
+        if step_callback is None and deadline is None:
             outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=limit)
         else:
+            clock = time.perf_counter
+            end = math.inf if deadline is None else deadline
+
             def callback(integrator: Any) -> bool:
-                step_callback(integrator.time * T)
-                return True
+                if step_callback is not None:
+                    step_callback(integrator.time * T)
+                return clock() < end  # False stops the propagation after this step
 
             outcome, _, _, n_steps, _, out = ta.propagate_grid(full_grid, max_steps=limit, callback=callback)
         # The first row is the start of this call, which the caller has already recorded.
@@ -333,12 +340,13 @@ def _outcome_codes() -> dict[int, str]:
     import heyoka as hy
 
     return {int(hy.taylor_outcome.time_limit): "end", int(hy.taylor_outcome.err_nf_state): "non_finite",
-            int(hy.taylor_outcome.step_limit): "step_limit"}
+            int(hy.taylor_outcome.step_limit): "step_limit", int(hy.taylor_outcome.cb_stop): "wall_time_limit"}
 
 
 def _outcome_name(code: int, event_names: tuple[str, ...]) -> str:
     """Why a heyoka propagation stopped: ``"end"``, an event's name, ``"non_finite"``,
-    ``"step_limit"`` or ``"failed"`` (terminal event ``i`` is the code ``-i - 1``)."""
+    ``"step_limit"``, ``"wall_time_limit"`` (the step callback stopped it, which it does only
+    past the deadline) or ``"failed"`` (terminal event ``i`` is the code ``-i - 1``)."""
     name = _outcome_codes().get(code)
     if name is not None:
         return name
@@ -438,7 +446,8 @@ class ScipyEngine:
     def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: ArrayLike, t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,
                   tension_function: Callable[[float, Sequence[float]], float] | None = None,
-                  step_callback: Callable[[float], None] | None = None) -> SegmentResult:
+                  step_callback: Callable[[float], None] | None = None, max_steps: int | None = None,
+                  deadline: float | None = None) -> SegmentResult:
         """Propagate from ``(t0, y0)`` over ``grid`` (times > t0), stopping at an armed event.
 
         Each call starts afresh from ``(t0, y0)`` (``resume`` changes nothing here); only the
@@ -446,10 +455,15 @@ class ScipyEngine:
         with the crossing direction given there, so none triggers again at ``t0``.
         ``tension_function(t, y)`` gives the demand of a Python-callable law in integration
         units. ``step_callback(t)``, if given, is called with the time of each evaluation of
-        the right-hand side (the steps are the same with and without it).
+        the right-hand side (the steps are the same with and without it). ``max_steps``
+        (default: the engine's) bounds the right-hand-side evaluations of this call (0:
+        none), ``deadline`` (a ``time.perf_counter()``) its wall-clock time; both are checked
+        after each step, which ends the propagation there (``"step_limit"``,
+        ``"wall_time_limit"``). A right-hand side that is not finite (a law's NaN tension, an
+        overflow) ends it at once as ``"non_finite"``, at the last accepted step, rather than
+        after the step size has collapsed (or never, when the first derivatives are NaN and
+        DOP853's step size with them).
         """
-        from scipy.integrate import solve_ivp
-
         rhs, functions, non_finite_derivative = self.functions(system, pars, tension_function)
         if step_callback is not None:
             plain_rhs = rhs
@@ -462,26 +476,23 @@ class ScipyEngine:
         for spec in system.events():
             if spec.name not in armed:
                 continue
-            events.append(_event(functions[spec.name], sign[armed[spec.name]]))
+            events.append(functions[spec.name])
             names.append(spec.name)
+        directions = np.array([sign[armed[name]] for name in names])
         rtol = max(self.tolerance, RTOL_FLOOR)
         atol = rtol * self.scales
-        t_end = float(grid[-1])
-
+        limit = self.max_steps if max_steps is None else max_steps
         start = np.asarray(y0, dtype=float)
-        sol = solve_ivp(rhs, (t0, t_end), start, method="DOP853", t_eval=grid,
-                        events=events or None, rtol=rtol, atol=atol)
-        # solve_ivp returns empty lists, not arrays, when no grid time was reached.
-        states = np.asarray(sol.y, dtype=float).T if len(sol.t) else np.empty((0, len(start)))
-        sol_times = np.asarray(sol.t, dtype=float)
+        stepped = _step_dop853(rhs, float(t0), start, np.asarray(grid, dtype=float), events, directions, rtol, atol,
+                               limit, deadline, non_finite_derivative)
+        states, sol_times = stepped.states, stepped.times
         stop = "end"
-        stop_time, stop_state = t_end, (states[-1] if len(states) else np.asarray(y0, dtype=float))
-        if sol.status == 1:
-            for name, t_ev, y_ev in zip(names, sol.t_events, sol.y_events):
-                if len(t_ev):
-                    stop, stop_time, stop_state = name, float(t_ev[0]), np.asarray(y_ev[0])
-                    break
-        elif sol.status == -1:
+        stop_time, stop_state = float(grid[-1]), (states[-1] if len(states) else start)
+        if stepped.event is not None:
+            stop, stop_time, stop_state = names[stepped.event], stepped.event_time, stepped.event_state
+        elif stepped.stop is not None:  # a budget, or a derivative that was not finite
+            stop, stop_time, stop_state = stepped.stop, stepped.stop_time, stepped.stop_state
+        elif stepped.failed:
             stop = "non_finite" if non_finite_derivative() or not np.all(np.isfinite(states)) else "failed"
             stop_time = float(sol_times[-1]) if len(sol_times) else t0
         finite = np.all(np.isfinite(states), axis=1) if len(states) else np.zeros(0, dtype=bool)
@@ -490,12 +501,101 @@ class ScipyEngine:
             states, times = states[:first_bad], sol_times[:first_bad]
             stop = "non_finite"
             stop_time = float(times[-1]) if len(times) else t0
-            stop_state = states[-1] if len(states) else np.asarray(y0, dtype=float)
+            stop_state = states[-1] if len(states) else start
         else:
             times = sol_times
         if stop == "end" and not np.all(np.isfinite(stop_state)):
             stop = "non_finite"
-        return SegmentResult(np.asarray(times), np.asarray(states), stop, stop_time, np.asarray(stop_state), int(sol.nfev))
+        return SegmentResult(np.asarray(times), np.asarray(states), stop, stop_time, np.asarray(stop_state),
+                             stepped.n_evaluations)
+
+
+@dataclass
+class _Stepped:
+    """What :func:`_step_dop853` reached: the samples on the grid and why it stopped."""
+
+    times: np.ndarray
+    states: np.ndarray  # (n, k)
+    n_evaluations: int
+    failed: bool = False  # DOP853 could not go on (its step size underflowed)
+    event: int | None = None  # index of the terminal event that ended the run
+    event_time: float = math.nan
+    event_state: np.ndarray | None = None
+    stop: str | None = None  # "step_limit", "wall_time_limit" or "non_finite"
+    stop_time: float = math.nan
+    stop_state: np.ndarray | None = None
+
+
+def _step_dop853(rhs: Callable, t0: float, y0: np.ndarray, grid: np.ndarray, events: list[Callable],
+                 directions: np.ndarray, rtol: float, atol: np.ndarray, max_evaluations: int,
+                 deadline: float | None, non_finite: Callable[[], bool]) -> _Stepped:
+    """scipy's DOP853 stepped to ``grid[-1]`` as ``solve_ivp(..., t_eval=grid, events=...)``
+    steps it (terminal events of the given directions, each located by ``brentq`` on the
+    step's dense output to ``4 eps``), with the same floating-point operations, so the same
+    samples, and a check after each step: a budget of right-hand-side evaluations
+    (``max_evaluations``, 0: none), a wall-clock ``deadline`` and ``non_finite()``, whether a
+    derivative was not finite (then also at once after the first evaluations, which set the
+    first step size: from NaN derivatives it would be NaN and DOP853 would never return).
+    """
+    from scipy.integrate import DOP853
+    from scipy.optimize import brentq
+
+    solver = DOP853(rhs, t0, y0, float(grid[-1]), vectorized=False, rtol=rtol, atol=atol)
+    times: list[np.ndarray] = []
+    states: list[np.ndarray] = []
+
+    def stepped(**why: Any) -> _Stepped:
+        ts = np.hstack(times) if times else np.empty(0)
+        ys = np.hstack(states).T if states else np.empty((0, y0.size))
+        return _Stepped(ts, ys, int(solver.nfev), **why)
+
+    if non_finite():
+        return stepped(stop="non_finite", stop_time=t0, stop_state=y0)
+    g = [event(t0, y0) for event in events]
+    clock = time.perf_counter
+    grid_index = 0
+    while True:
+        solver.step()
+        if solver.status == "failed":
+            return stepped(failed=True)
+        t_old, t, y = solver.t_old, solver.t, solver.y
+        sol = None
+        terminal: tuple[int, float] | None = None
+        if events:
+            g_new = [event(t, y) for event in events]
+            g_a, g_b = np.asarray(g), np.asarray(g_new)
+            up, down = (g_a <= 0) & (g_b >= 0), (g_a >= 0) & (g_b <= 0)
+            active = np.nonzero(up & (directions > 0) | down & (directions < 0) | (up | down) & (directions == 0))[0]
+            if active.size > 0:
+                sol = solver.dense_output()
+                roots = np.asarray([brentq(lambda s, e=events[i]: e(s, sol(s)), t_old, t, xtol=4 * _EPS, rtol=4 * _EPS)
+                                    for i in active])
+                first = int(np.argsort(roots)[0])  # every event is terminal: the first root ends the run
+                terminal = (int(active[first]), float(roots[first]))
+                t = roots[first]
+                y = sol(t)
+            g = g_new
+        grid_next = int(np.searchsorted(grid, t, side="right"))
+        if grid_next > grid_index:
+            if sol is None:
+                sol = solver.dense_output()
+            times.append(grid[grid_index:grid_next])
+            states.append(sol(grid[grid_index:grid_next]))
+            grid_index = grid_next
+        if terminal is not None:
+            return stepped(event=terminal[0], event_time=terminal[1], event_state=np.asarray(y))
+        if solver.status == "finished":
+            return stepped()
+        if non_finite():
+            return stepped(stop="non_finite", stop_time=float(t), stop_state=np.asarray(y))
+        if max_evaluations and solver.nfev >= max_evaluations:
+            return stepped(stop="step_limit", stop_time=float(t), stop_state=np.asarray(y))
+        if deadline is not None and clock() >= deadline:
+            return stepped(stop="wall_time_limit", stop_time=float(t), stop_state=np.asarray(y))
+
+
+#: The machine epsilon of float64, as scipy's event location uses it.
+_EPS = float(np.finfo(float).eps)
 
 
 def _callable_event(system: PhaseSystem, name: str, tension_function: Callable, pars: list[float]) -> Callable:
@@ -507,13 +607,3 @@ def _callable_event(system: PhaseSystem, name: str, tension_function: Callable, 
         floor, ceiling = system.limits(y, pars)
         return demand - (floor if name == "demand_floor" else ceiling)
     return g
-
-
-def _event(function: Callable[[float, Sequence[float]], float], direction: float) -> Callable[[float, Sequence[float]], float]:
-    """``function`` marked as a terminal event of ``solve_ivp`` in ``direction`` (the
-    functions of :meth:`ScipyEngine.functions` are made for one propagation: marked in place)."""
-    # solve_ivp reads these two attributes of an event function; a plain function declares no
-    # such attributes, hence setattr.
-    setattr(function, "terminal", True)
-    setattr(function, "direction", direction)
-    return function

@@ -17,11 +17,15 @@ import numpy as np
 from tethersim.control.attitude import AttitudeControl
 from tethersim.control.deployer import Deployer
 from tethersim.control.tension import TensionLaw
+from tethersim.model import positions_orbital
 from tethersim.model._layouts import ELLIPTIC_STATE, FORMULATIONS
 from tethersim.model.dimensions import readable
 from tethersim.model.parameters import Parameters
 
 __all__ = [
+    "DEFAULT_MAX_LENGTH_RATIO",
+    "MAX_OUTPUT_SAMPLES",
+    "TOLERANCE_FLOOR",
     "CircularOrbit",
     "EllipticOrbit",
     "Event",
@@ -40,6 +44,26 @@ __all__ = [
 
 class ProblemError(ValueError):
     """The problem is inconsistent (for example a length programme with another initial rate)."""
+
+
+#: ``l / r`` at which a run ends with status ``length_ratio`` unless told otherwise [1]. The
+#: potential is expanded to second order in ``l / r`` (docs/model.md, sections 2 and 6), so the
+#: neglected third-order terms are of relative size ``l / r``: 0.36 % at the demo's 25 km, 10 %
+#: here, where the summary has always said that a run left the model's range.
+DEFAULT_MAX_LENGTH_RATIO = 0.1
+
+#: Output samples a run may have: ``duration / output_step`` [1]. Every sample is held in
+#: memory several times over (the engines' grid and states, the Trajectory, some 60 variables of
+#: the Dataset, about 0.7 kB a sample in all), so a million samples is under 1 GiB.
+MAX_OUTPUT_SAMPLES = 1_000_000
+
+#: Smallest tolerance of the engines [1]: a quarter of the machine epsilon of float64
+#: (``2**-54 = 5.6e-17``). The rounding of one operation near 1 is already ``eps / 2``, so a
+#: tighter tolerance buys no accuracy; it only raises heyoka's Taylor order (about
+#: ``-ln(tol) / 2``: 70 at 1e-60, 116 at 1e-100) and the time of compiling it (49 s at 1e-60,
+#: over two minutes at 1e-100). scipy raises its ``rtol`` further, to 100 eps
+#: (:data:`tethersim.integrate.engines.RTOL_FLOOR`).
+TOLERANCE_FLOOR = float(np.finfo(float).eps) / 4.0
 
 
 @dataclass(frozen=True)
@@ -83,9 +107,14 @@ class EllipticOrbit:
         """Build the initial state at ``true_anomaly`` [rad] of the orbit with the given radii [m]."""
         if not 0.0 < r_perigee <= r_apogee:
             raise ProblemError(f"perigee radius {r_perigee!r} m must be positive and at most the apogee radius {r_apogee!r} m")
+        if not math.isfinite(r_apogee):
+            raise ProblemError(f"apogee radius {r_apogee!r} m must be finite")
         a = 0.5 * (r_perigee + r_apogee)
         e = (r_apogee - r_perigee) / (r_apogee + r_perigee)
         p = a * (1.0 - e * e)
+        if not (e < 1.0 and p > 0.0 and math.isfinite(p)):
+            raise ProblemError(f"apogee radius {r_apogee!r} m: the eccentricity {e!r} of the orbit rounds to 1 "
+                               "in double precision (the orbit is not bound); expected a smaller apogee")
         h = math.sqrt(mu * p)
         r = p / (1.0 + e * math.cos(true_anomaly))
         return cls(r=r, r_dot=math.sqrt(mu / p) * e * math.sin(true_anomaly), theta=true_anomaly,
@@ -123,6 +152,17 @@ class EventSettings:
         Length [m] at which a retrieval ends with status ``retracted`` (the end body is
         docked). ``0`` leaves only the model's own limit: near ``l = 0`` the angle equation
         is singular (``I_C -> 0``) and such a run ends as ``non_finite``.
+    max_length_ratio : float
+        ``l / r`` (tether length over the distance of the centre of mass from the planet's
+        centre) at which the run ends with status ``length_ratio``: the model keeps the
+        potential to second order in ``l / r``, so beyond it the neglected terms are of
+        relative size ``l / r`` [1]. Default :data:`DEFAULT_MAX_LENGTH_RATIO`; at most 1.
+    surface_radius : float or None
+        Radius [m] of the central body's surface, a sphere: the spacecraft or the end body
+        reaching it ends the run with status ``below_surface``. The scenario gives the
+        body's equatorial radius, the sphere its altitudes are measured from: the planar
+        model knows no latitude, and the equatorial radius is the largest (a body below it
+        near a pole is up to 21 km above the WGS-84 ellipsoid). ``None``: no such guard.
     """
 
     target_length: float | None = None
@@ -130,6 +170,14 @@ class EventSettings:
     law_after_target: TensionLaw | None = None
     on_slack: Literal["stop", "clip"] = "stop"
     minimum_length: float = 0.0
+    max_length_ratio: float = DEFAULT_MAX_LENGTH_RATIO
+    surface_radius: float | None = None
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.max_length_ratio <= 1.0:
+            raise ProblemError(f"max_length_ratio = {self.max_length_ratio!r}: expected a ratio l/r above 0 and at most 1")
+        if self.surface_radius is not None and not (0.0 < self.surface_radius < math.inf):
+            raise ProblemError(f"surface_radius = {self.surface_radius!r} m: must be positive and finite")
 
 
 #: Quantities on which a phase can end, with their SI units (UDUNITS).
@@ -214,7 +262,8 @@ class Phase:
                      for i, piece in enumerate(pieces()))
 
 
-#: heyoka steps a run may take unless told otherwise (about half a minute of steps).
+#: Steps a run may take unless told otherwise: heyoka's steps (about half a minute of them)
+#: plus the scipy engine's right-hand-side evaluations (one to three minutes of them).
 DEFAULT_MAX_STEPS = 10_000_000
 
 
@@ -242,20 +291,38 @@ class SolverSettings:
     tolerance : float
         heyoka: the Taylor tolerance; scipy: ``rtol``, raised to scipy's floor of 100
         machine epsilons (2.2e-14) if smaller, with ``atol`` = ``rtol`` times the scale of
-        each state variable.
+        each state variable. At least :data:`TOLERANCE_FLOOR`.
     max_steps : int
-        Upper bound on heyoka's steps in one run, over all its phases (0: none); the run
-        then ends with status ``step_limit``, keeping its samples. The default,
-        :data:`DEFAULT_MAX_STEPS`, is far above what a mission takes (the demo takes a few
-        hundred steps an orbit) and ends a run that would not end otherwise: a retrieval
-        to zero length spins the tether up without bound (``I_C (theta_dot + phi_dot)`` is
-        kept while ``I_C -> 0``), so the steps shrink towards the singularity and never
-        reach it. The scipy engine has its own limit (its smallest step).
+        Upper bound on the steps of one run, over all its phases and both engines (0: none):
+        heyoka's Taylor steps and the scipy engine's right-hand-side evaluations (about 12 a
+        DOP853 step), each engine's unit of work. The run then ends with status
+        ``step_limit``, keeping its samples. The default, :data:`DEFAULT_MAX_STEPS`, is far
+        above what a mission takes (the demo takes a few hundred heyoka steps an orbit) and
+        ends a run that would not end otherwise: a retrieval to zero length spins the tether
+        up without bound (``I_C (theta_dot + phi_dot)`` is kept while ``I_C -> 0``), so the
+        steps shrink towards the singularity and never reach it.
+    wall_time_limit : float
+        Wall-clock time [s] the integration may take (0: none); the run then ends with
+        status ``wall_time_limit``, keeping its samples. Checked after every step, on both
+        engines and for Python laws alike (on heyoka through its step callback, installed
+        only when a limit is set: the same steps).
     """
 
     engine: EngineName = "heyoka"
     tolerance: float = 1e-14
     max_steps: int = DEFAULT_MAX_STEPS
+    wall_time_limit: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (TOLERANCE_FLOOR <= self.tolerance < math.inf):
+            raise ProblemError(f"tolerance = {self.tolerance!r}: below the floor of float64, a quarter of its machine "
+                               f"epsilon (a tighter tolerance buys no accuracy), or not finite; expected >= "
+                               f"{TOLERANCE_FLOOR:.3g}")
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 0:
+            raise ProblemError(f"max_steps = {self.max_steps!r}: expected a whole number, at least 0 (0: no limit)")
+        if not (0.0 <= self.wall_time_limit < math.inf):
+            raise ProblemError(f"wall_time_limit = {self.wall_time_limit!r} s: expected at least 0 (0: no limit) "
+                               "and finite")
 
 
 @dataclass(frozen=True)
@@ -351,6 +418,13 @@ class Problem:
             raise ProblemError(f"duration = {self.duration!r} s: must be positive and finite")
         if not (0.0 < self.output_step <= self.duration):
             raise ProblemError(f"output_step = {self.output_step!r} s: must be positive and at most the duration")
+        samples = self.duration / self.output_step
+        if samples > MAX_OUTPUT_SAMPLES:
+            raise ProblemError(
+                f"output_step = {self.output_step!r} s: {samples:.4g} output samples over the duration of "
+                f"{self.duration:.6g} s, more than the {MAX_OUTPUT_SAMPLES} a result may hold in memory; expected "
+                f"output_step >= {self.duration / MAX_OUTPUT_SAMPLES:.6g} s or a shorter duration"
+            )
         for name, value in [*vars(self.initial).items(), *vars(self.orbit).items()]:
             if isinstance(value, float) and not math.isfinite(value):
                 raise ProblemError(f"{name} = {value!r}: must be finite")
@@ -363,6 +437,8 @@ class Problem:
             )
         if self.initial.l >= self.params.max_length():
             raise ProblemError(f"initial length = {self.initial.l!r} m: exceeds the stored tether ({self.params.max_length()!r} m)")
+        self._check_orbit()
+        self._check_guards()
         for law in (phase.law for phase in self.phase_list()):
             if law.kind == "length" and self.events.on_slack == "clip" and self.deployer is None:
                 raise ProblemError(
@@ -383,6 +459,50 @@ class Problem:
             raise ProblemError("on_target = 'switch' needs a law after the target")
         if self.events.on_target == "switch" and self.events.target_length is None:
             raise ProblemError("on_target = 'switch' needs a target length")
+
+    def _check_orbit(self) -> None:
+        """A bound orbit (eccentricity below 1) whose perigee is above the surface."""
+        orbit, mu = self.orbit, self.params.mu
+        if not isinstance(orbit, EllipticOrbit):
+            if not orbit.radius > 0.0:
+                raise ProblemError(f"orbit radius = {orbit.radius!r} m: must be positive")
+            perigee = orbit.radius
+        else:
+            if not (orbit.r > 0.0 and orbit.semi_major_axis > 0.0):
+                raise ProblemError(f"orbit radius, semi_major_axis = {orbit.r!r} m, {orbit.semi_major_axis!r} m: "
+                                   "must be positive")
+            energy = 0.5 * (orbit.r_dot**2 + (orbit.r * orbit.theta_dot) ** 2) - mu / orbit.r  # J/kg
+            h = orbit.r**2 * orbit.theta_dot  # m^2/s
+            e = math.sqrt(max(0.0, 1.0 + 2.0 * energy * h * h / (mu * mu)))
+            if not (energy < 0.0 and e < 1.0):
+                raise ProblemError(f"orbit eccentricity = {e!r}: the orbit is not bound; expected below 1")
+            perigee = h * h / mu / (1.0 + e)
+        radius = self.events.surface_radius
+        if radius is not None and not perigee > radius:
+            raise ProblemError(f"orbit perigee radius = {perigee!r} m: at or below the surface ({radius!r} m)")
+
+    def _check_guards(self) -> None:
+        """The run starts inside the model's range: ``l / r`` below its limit, both bodies above the surface."""
+        r = self.orbit.radius if isinstance(self.orbit, CircularOrbit) else self.orbit.r
+        limit = self.events.max_length_ratio
+        if not self.initial.l / r < limit:
+            raise ProblemError(
+                f"initial length = {self.initial.l!r} m: {self.initial.l / r:.4g} of the orbit radius ({r:.6g} m), "
+                f"at or beyond max_length_ratio = {limit!r}, where the model (second order in l/r) stops"
+            )
+        radius = self.events.surface_radius
+        if radius is None:
+            return
+        state = ELLIPTIC_STATE.vector(dict.fromkeys(ELLIPTIC_STATE.names, 0.0)
+                                      | {"r": r, "l": self.initial.l, "phi": self.initial.phi})
+        x_spacecraft, y_spacecraft, x_end, y_end = positions_orbital(state, self.params, ns=math)
+        distances = (math.hypot(r + x_spacecraft, y_spacecraft), math.hypot(r + x_end, y_end))
+        for body, distance in zip(("spacecraft", "end body"), distances):
+            if not distance > radius:
+                raise ProblemError(
+                    f"initial length = {self.initial.l!r} m: puts the {body} {(radius - distance) / 1e3:.6g} km below "
+                    f"the surface (radius {radius:.6g} m) at the start (orbit radius {r:.6g} m, phi {self.initial.phi!r} rad)"
+                )
 
     def reference_rate(self) -> float:
         """Reference orbital rate ``omega`` [rad/s] of the laws and of the time unit ``orbit``."""
@@ -406,6 +526,10 @@ class RunStatus(enum.Enum):
     STEP_LIMIT = "step_limit: the step limit was reached before the end time"
     RELEASED = "released: the end body was released (the release condition of the last phase was met)"
     FAILED = "failed: the integrator could not continue (step size underflow)"
+    BELOW_SURFACE = "below_surface: the spacecraft or the end body reached the surface of the central body"
+    LENGTH_RATIO = ("length_ratio: the tether reached max_length_ratio of the orbit radius, beyond the model's range "
+                    "(the potential is kept to second order in l/r)")
+    WALL_TIME_LIMIT = "wall_time_limit: the wall-clock limit was reached before the end time"
 
     @property
     def code(self) -> str:
@@ -431,7 +555,8 @@ class Event:
         ``target_length``, ``phase_end``, ``law_switch``, ``slack``, ``retension``,
         ``deployer_floor``, ``deployer_ceiling``, ``deployer_release``, ``torque_limit``,
         ``torque_release``, ``thrusters_on``, ``thrusters_off``, ``retracted``,
-        ``mass_exhausted``, ``non_finite``, ``step_limit``, ``failed``, ``end``, ``release``.
+        ``mass_exhausted``, ``below_surface``, ``length_ratio``, ``non_finite``, ``step_limit``,
+        ``wall_time_limit``, ``failed``, ``end``, ``release``.
     detail : str
         One sentence for a person.
     """

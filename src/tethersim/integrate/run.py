@@ -22,7 +22,7 @@ from tethersim.control.tension import CallableTension
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
 from tethersim.integrate.nominal import resolve_nominal_programmes
 from tethersim.integrate.problem import CircularOrbit, Event, Phase, Problem, ProblemError, RunStatus, Trajectory
-from tethersim.integrate.system import DOMAIN_LIMITS, Modes, PhaseSystem, Scaling, integrated_variables
+from tethersim.integrate.system import DOMAIN_LIMITS, GUARDS, Modes, PhaseSystem, Scaling, integrated_variables
 from tethersim.model._layouts import ELLIPTIC_STATE, STATES
 
 __all__ = ["run"]
@@ -145,11 +145,13 @@ class _Driver:
 
     def parameters(self, system: PhaseSystem, phase: Phase, phase_start: float) -> list[float]:
         p = self.problem
+        radius = dict(zip(ELLIPTIC_STATE.part("orbit").names, self.orbit_state))["r"]
         return system.parameter_vector(
             p.params, self.omega, self.omega_ref, self.scaling, phase.law, self.modes, p.events.minimum_length,
             exit_reference=p.tension_reference == "exit" and phase.law.kind == "tension",
             deployer=p.deployer, attitude=p.attitude, end_values=[end.value for end in phase.ends],
-            phase_start=phase_start)
+            phase_start=phase_start, orbit_radius=radius, surface_radius=p.events.surface_radius or 0.0,
+            max_length_ratio=p.events.max_length_ratio)
 
     def engine(self, phase: Phase) -> HeyokaEngine | ScipyEngine:
         settings = self.problem.solver
@@ -300,6 +302,18 @@ class _Driver:
             status = RunStatus.RETRACTED if name == "retracted" else RunStatus.MASS_EXHAUSTED
             self.events.append(Event(t_si, name, status.value))
             return True, status
+        if name == "below_surface":
+            spacecraft, end = system.guards(math, y, pars)[:2]
+            body = "end body" if end <= spacecraft else "spacecraft"
+            radius = self.problem.events.surface_radius
+            self.events.append(Event(t_si, name, f"the {body} reached the surface of the central body (a sphere of "
+                                     f"radius {radius:.6g} m): run stopped"))
+            return True, RunStatus.BELOW_SURFACE
+        if name == "length_ratio":
+            ratio = self.problem.events.max_length_ratio
+            self.events.append(Event(t_si, name, f"the tether reached {ratio:.6g} of the orbit radius (max_length_ratio), "
+                                     "beyond the model's range: run stopped"))
+            return True, RunStatus.LENGTH_RATIO
         raise AssertionError(f"unhandled event {name!r}")
 
     # -- the run ----------------------------------------------------------------------
@@ -328,8 +342,10 @@ class _Driver:
         times, states, config_runs = [np.array([0.0])], [y[None, :]], [[0, 1]]
         engine_names: set[str] = set()
         n_steps = 0
-        heyoka_steps, limit = 0, problem.solver.max_steps  # the step limit counts heyoka's steps
+        # The step limit counts heyoka's steps and the scipy engine's evaluations alike.
+        steps_used, limit = 0, problem.solver.max_steps
         start_wall = time.perf_counter()
+        deadline = start_wall + problem.solver.wall_time_limit if problem.solver.wall_time_limit else None
 
         grid_list: list[float] | None = None  # the grid in heyoka's time unit, converted once
         # Progress is reported from heyoka's step callback, or the scipy engine's right-hand
@@ -343,23 +359,27 @@ class _Driver:
             if remaining.size == 0:
                 break
             engine = self.engine(phase)
-            if limit and heyoka_steps >= limit and isinstance(engine, HeyokaEngine):
-                status = RunStatus.STEP_LIMIT  # the budget went in the propagation that ended at an event
-                self.events.append(Event(t * scaling.time, "step_limit", status.value))
+            ran_out = "step_limit" if limit and steps_used >= limit else \
+                "wall_time_limit" if deadline is not None and time.perf_counter() >= deadline else None
+            if ran_out is not None:  # the budget went in the propagation that ended at an event
+                status = RunStatus.STEP_LIMIT if ran_out == "step_limit" else RunStatus.WALL_TIME_LIMIT
+                self.events.append(Event(t * scaling.time, ran_out, status.value))
                 break
             engine_names.add(engine.name)
             config = len(self.configurations) - 1
+            budget = limit - steps_used if limit else 0
             if isinstance(engine, ScipyEngine):
                 result: SegmentResult = engine.propagate(system, pars, y, t, remaining, self.armed(system),
                                                          resume=resume, step_callback=report,
-                                                         tension_function=self.tension_function(system, phase, pars))
+                                                         tension_function=self.tension_function(system, phase, pars),
+                                                         max_steps=budget, deadline=deadline)
             else:  # heyoka arms every event of the compiled system: no list of armed events
                 if grid_list is None:
                     grid_list = (grid / engine.time_scale).tolist()
                 result = engine.propagate(system, pars, y, t, remaining, {}, resume=resume,
                                           scaled_grid=grid_list[first:], step_callback=report,
-                                          max_steps=limit - heyoka_steps if limit else 0)
-                heyoka_steps += result.n_steps
+                                          max_steps=budget, deadline=deadline)
+            steps_used += result.n_steps
             resume = True  # from here on, the same phase goes on from where this propagation stopped
             n_steps += result.n_steps
             _append(times, states, config_runs, result.times, result.states, config)
@@ -368,9 +388,9 @@ class _Driver:
                 report(t)
             if result.stop == "end":
                 break
-            if result.stop in ("non_finite", "step_limit", "failed"):
+            if result.stop in ("non_finite", "step_limit", "wall_time_limit", "failed"):
                 status = {"non_finite": RunStatus.NON_FINITE, "step_limit": RunStatus.STEP_LIMIT,
-                          "failed": RunStatus.FAILED}[result.stop]
+                          "wall_time_limit": RunStatus.WALL_TIME_LIMIT, "failed": RunStatus.FAILED}[result.stop]
                 self.events.append(Event(t * scaling.time, result.stop, status.value))
                 break
             t_si = t * scaling.time
@@ -436,7 +456,7 @@ class _Driver:
         """
         m = self.modes
         names = {f"end_{i}": end[1] for i, end in enumerate(system.ends)}
-        names |= {name: "decreasing" for name in DOMAIN_LIMITS}
+        names |= {name: "decreasing" for name in (*DOMAIN_LIMITS, *GUARDS)}
         if "tension_zero" in (spec.name for spec in system.events()):
             names["tension_zero"] = "decreasing" if m.tension == "law" else "increasing"
         if system.has_deployer:

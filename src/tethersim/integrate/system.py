@@ -61,15 +61,29 @@ __all__ = ["EventSpec", "Modes", "PhaseSystem", "Scaling", "integrated_variables
 
 #: The fixed block of runtime parameters, after the model parameters: the reference rate of
 #: the laws, the weights of the tension's sources (the modes of the deployer and of slack),
-#: the length that ends a retrieval, whether a tension law gives the exit tension, and the
-#: time at which the phase started.
+#: the length that ends a retrieval, whether a tension law gives the exit tension, the
+#: time at which the phase started, and the guards' values: the radius of the orbit (of a
+#: circular one; the elliptic one's start, the guards' unit of length), the radius of the
+#: surface (0: no surface guard) and the largest ``l / r``.
 FIXED_PARS = Layout(("omega_ref", "w_demand", "w_floor", "w_ceiling", "minimum_length", "exit_reference",
-                     "phase_start"), ("rad s-1", "1", "1", "1", "m", "1", "s"))
+                     "phase_start", "orbit_radius", "surface_radius", "max_length_ratio"),
+                    ("rad s-1", "1", "1", "1", "m", "1", "s", "m", "m", "1"))
 #: The weights ``(w_demand, w_floor, w_ceiling)`` of each tension mode.
 TENSION_WEIGHTS = {"law": (1.0, 0.0, 0.0), "floor": (0.0, 1.0, 0.0), "ceiling": (0.0, 0.0, 1.0),
                    "clipped": (0.0, 0.0, 0.0)}
 #: Events that end a run at the limits of its length (see PhaseSystem.domain_limits).
 DOMAIN_LIMITS = ("retracted", "mass_exhausted")
+#: Events that end a run where the model stops holding (see PhaseSystem.guards): a body at the
+#: surface, the tether no longer short against the orbit radius.
+GUARDS = ("below_surface", "length_ratio")
+#: Factor of the guards' event functions [1], an exact power of two. heyoka counts the event
+#: functions in its step-size control (the infinity norms of their values and of their last
+#: Taylor coefficients join the state's), so an event whose norms exceeded the state's and
+#: the domain limits' would shorten or lengthen the steps of a run it never ends. The guards'
+#: functions are ratios of order 1 or below (``l / r``, squared distances over the orbit
+#: radius squared); scaled by 2**-20 their norms stay below those of the scaled state, which are
+#: of order 1: a run that never reaches a guard takes the same steps as without the guards.
+GUARD_SCALE = 2.0**-20
 #: Events of a law's demand (its sign and the deployer's limits), which a Python-callable law changes.
 DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
 #: The quadratures, by the quantity they stand for: the work of the tension's generalised
@@ -360,17 +374,23 @@ class PhaseSystem:
     def parameter_vector(self, params: Parameters, omega: float, omega_ref: float, scaling: Scaling,
                          law: TensionLaw, modes: Modes, minimum_length: float, *, exit_reference: bool = False,
                          deployer: Deployer | None = None, attitude: AttitudeControl | None = None,
-                         end_values: Sequence[float] = (), phase_start: float = 0.0) -> list[float]:
-        """All runtime parameters, in integration units (``end_values`` and ``phase_start`` in SI).
+                         end_values: Sequence[float] = (), phase_start: float = 0.0, orbit_radius: float = 1.0,
+                         surface_radius: float = 0.0, max_length_ratio: float = 1.0) -> list[float]:
+        """All runtime parameters, in integration units (``end_values``, ``phase_start``,
+        ``orbit_radius`` [m] and ``surface_radius`` [m] given in SI).
 
         Built by name (:attr:`parameters`); each value is scaled by the unit of its layout.
+        ``orbit_radius`` is the circular orbit's radius (the elliptic one's at the start),
+        ``surface_radius`` the surface the bodies must stay above (0: anywhere) and
+        ``max_length_ratio`` the largest ``l / r`` (see :meth:`guards`).
         """
         w_demand, w_floor, w_ceiling = TENSION_WEIGHTS[modes.tension]
         blocks: dict[str, dict[str, Any]] = {
             "model": dict(zip(self.model.names, self.model_parameters(params, omega, scaling.length))),
             "fixed": {"omega_ref": omega_ref, "w_demand": w_demand, "w_floor": w_floor, "w_ceiling": w_ceiling,
                       "minimum_length": minimum_length, "exit_reference": 1.0 if exit_reference else 0.0,
-                      "phase_start": phase_start},
+                      "phase_start": phase_start, "orbit_radius": orbit_radius, "surface_radius": surface_radius,
+                      "max_length_ratio": max_length_ratio},
             "deployer": (Deployer.layout().values(deployer.values()) if deployer is not None
                          else dict.fromkeys(Deployer.layout().names, 0.0)),
         }
@@ -584,7 +604,43 @@ class PhaseSystem:
             def domain_limit(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], i: int = i) -> Any:
                 return self.domain_limits(y, pars)[i]
             specs.append(EventSpec(name, domain_limit, "decreasing"))
+
+        def below_surface(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
+            spacecraft, end = self.guards(ns, y, pars)[:2]
+            return GUARD_SCALE * (spacecraft * end)  # the first of the two to reach zero
+
+        def length_ratio(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
+            return GUARD_SCALE * self.guards(ns, y, pars)[2]
+        specs += [EventSpec("below_surface", below_surface, "decreasing"),
+                  EventSpec("length_ratio", length_ratio, "decreasing")]
         return specs
+
+    def guards(self, ns: Any, y: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any, Any]:
+        """Quantities whose fall through zero means that the model no longer holds.
+
+        The first two are ``(d^2 - R^2) / L^2`` for the spacecraft's point O1 and for the end
+        body, with ``d`` its distance from the planet's centre, ``R`` the surface radius and
+        ``L`` the orbit radius: the spacecraft is at ``r1 e`` and the end body at ``-r2 e`` from
+        the centre of mass C, itself at ``r`` up the local vertical, with ``e = (cos phi, sin phi)``,
+        ``r1 = (m2 + m_t / 2) l / m`` and ``r2 = l - r1`` (docs/model.md, section 1), so
+        ``d^2 = r^2 + 2 r r1 cos phi + r1^2`` and ``r^2 - 2 r r2 cos phi + r2^2``. The third is
+        ``max_length_ratio - l / r``. ``r`` is the state's on an elliptic orbit, else the orbit
+        radius (1 in the dimensionless form, where lengths are in ``L`` and masses in ``m``).
+        """
+        at = self._at
+        l, phi = y[self._y["l"]], y[self._y["phi"]]
+        L = pars[at["fixed.orbit_radius"]]
+        r = y[self._y["r"]] if "r" in self._y else L
+        m = 1.0 if self._m1_0 is None else pars[self._m1_0] + pars[self._m2]
+        # r1 / L = u (k0 + k1 u) with u = l / L, k0 = m2 / m and k1 = rho L / (2 m) (constants)
+        u = l * (1.0 / L)
+        r1 = u * (pars[self._m2] / m + (0.5 * pars[self._rho] * L / m) * u)
+        r2 = u - r1
+        R = pars[at["fixed.surface_radius"]]
+        rho = r * (1.0 / L)
+        base = rho * rho - (R / L) * (R / L)  # of parameters alone on a circular orbit
+        along = (2.0 * rho) * ns.cos(phi)
+        return (base + (along + r1) * r1, base + (r2 - along) * r2, pars[at["fixed.max_length_ratio"]] - l / r)
 
     def domain_limits(self, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
         """Quantities whose fall through zero ends the run.

@@ -161,7 +161,10 @@ class Scenario(ScenarioTables):
         except ParameterError as exc:
             params = None
             messages.append(_relabel(exc, _PARAMETER_FIELDS))
-        orbit = self.orbit.build(body)
+        try:
+            orbit = self.orbit.build(body)
+        except ProblemError as exc:  # an apogee so far that the eccentricity rounds to 1
+            raise _ChecksFailed([_message(document, ["orbit.apogee_altitude"], str(exc).partition(": ")[2])]) from None
         if (self.tension is None) == (self.phases is None):
             given = "both [tension] and [[phases]]" if self.tension is not None else "neither"
             raise _ChecksFailed([f"tension, phases: {given} given; give one law in [tension], or a chain of [[phases]]"])
@@ -248,9 +251,12 @@ class Scenario(ScenarioTables):
                     law_after_target=law_after_target,
                     on_slack=self.events.on_slack,
                     minimum_length=self.events.minimum_length,
+                    max_length_ratio=self.events.max_length_ratio,
+                    surface_radius=body.radius,
                 ),
                 solver=SolverSettings(
-                    engine=simulation.engine, tolerance=simulation.tolerance, max_steps=simulation.max_steps
+                    engine=simulation.engine, tolerance=simulation.tolerance, max_steps=simulation.max_steps,
+                    wall_time_limit=simulation.wall_time_limit,
                 ),
             )
             return problem

@@ -43,6 +43,7 @@ from tethersim.integrate.problem import (
     Problem,
     ProblemError,
     SolverSettings,
+    TOLERANCE_FLOOR,
 )
 from tethersim.model.dimensions import readable
 from tethersim.model.parameters import CENTRAL_BODIES, CentralBody
@@ -541,6 +542,12 @@ class EventsTable(_Table):
         float,
         _non_negative("m", "length at which a retrieval ends (end body docked)", "the minimum length cannot be negative"),
     ] = _EVENT_DEFAULTS.minimum_length
+    max_length_ratio: Annotated[
+        float,
+        _Quantity(DIMENSIONLESS, "tether length over orbit radius l/r at which the run ends (status length_ratio): "
+                  "the model keeps the potential to second order in l/r", lower=0.0, upper=1.0,
+                  reason="not a ratio of the tether length to the orbit radius"),
+    ] = _EVENT_DEFAULTS.max_length_ratio
 
 
 class SimulationTable(_Table):
@@ -565,11 +572,19 @@ class SimulationTable(_Table):
     )
     tolerance: Annotated[
         float,
-        _Quantity(DIMENSIONLESS, "integrator tolerance", lower=0.0, upper=1e-3, reason="not a usable tolerance"),
+        # The floor of float64 (TOLERANCE_FLOOR) is the core's check (SolverSettings).
+        _Quantity(DIMENSIONLESS, f"integrator tolerance (at least {TOLERANCE_FLOOR:.3g}, a quarter of the machine "
+                                 "epsilon)", lower=0.0, upper=1e-3, reason="not a usable tolerance"),
     ] = _SOLVER_DEFAULTS.tolerance
-    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on heyoka's steps in one run (0: none)")] = (
+    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on the steps of one run: heyoka's steps, "
+                                                                    "the scipy engine's right-hand-side evaluations "
+                                                                    "(0: none)")] = (
         _SOLVER_DEFAULTS.max_steps
     )
+    wall_time_limit: Annotated[
+        float,
+        _non_negative("s", "wall-clock time the integration may take (0: no limit)", "a time limit cannot be negative"),
+    ] = _SOLVER_DEFAULTS.wall_time_limit
 
     @model_validator(mode="after")
     def _one_duration(self) -> Self:
@@ -767,6 +782,10 @@ _PROBLEM_FIELDS = {
     "on_slack": "events.on_slack",
     "on_target": "events.on_target",
     "minimum_length": "events.minimum_length",
+    "max_length_ratio": "events.max_length_ratio",
+    "tolerance": "simulation.tolerance",
+    "max_steps": "simulation.max_steps",
+    "wall_time_limit": "simulation.wall_time_limit",
 }
 
 
