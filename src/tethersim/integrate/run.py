@@ -302,12 +302,11 @@ class _Driver:
             status = RunStatus.RETRACTED if name == "retracted" else RunStatus.MASS_EXHAUSTED
             self.events.append(Event(t_si, name, status.value))
             return True, status
-        if name == "below_surface":
-            spacecraft, end = system.guards(math, y, pars)[:2]
-            body = "end body" if end <= spacecraft else "spacecraft"
+        if name in ("surface_end_body", "surface_spacecraft"):
+            body = "end body" if name == "surface_end_body" else "spacecraft"
             radius = self.problem.events.surface_radius
-            self.events.append(Event(t_si, name, f"the {body} reached the surface of the central body (a sphere of "
-                                     f"radius {radius:.6g} m): run stopped"))
+            self.events.append(Event(t_si, "below_surface", f"the {body} reached the surface of the central body "
+                                     f"(a sphere of radius {radius:.6g} m): run stopped"))
             return True, RunStatus.BELOW_SURFACE
         if name == "length_ratio":
             ratio = self.problem.events.max_length_ratio

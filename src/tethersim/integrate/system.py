@@ -75,7 +75,7 @@ TENSION_WEIGHTS = {"law": (1.0, 0.0, 0.0), "floor": (0.0, 1.0, 0.0), "ceiling": 
 DOMAIN_LIMITS = ("retracted", "mass_exhausted")
 #: Events that end a run where the model stops holding (see PhaseSystem.guards): a body at the
 #: surface, the tether no longer short against the orbit radius.
-GUARDS = ("below_surface", "length_ratio")
+GUARDS = ("surface_end_body", "surface_spacecraft", "length_ratio")
 #: Factor of the guards' event functions [1], an exact power of two. heyoka counts the event
 #: functions in its step-size control (the infinity norms of their values and of their last
 #: Taylor coefficients join the state's), so an event whose norms exceeded the state's and
@@ -83,6 +83,7 @@ GUARDS = ("below_surface", "length_ratio")
 #: functions are ratios of order 1 or below (``l / r``, squared distances over the orbit
 #: radius squared); scaled by 2**-20 their norms stay below those of the scaled state, which are
 #: of order 1: a run that never reaches a guard takes the same steps as without the guards.
+#: (The factor moves no event: heyoka and scipy find the same roots of a scaled function.)
 GUARD_SCALE = 2.0**-20
 #: Events of a law's demand (its sign and the deployer's limits), which a Python-callable law changes.
 DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
@@ -542,7 +543,8 @@ class PhaseSystem:
         limit), ``torque_upper``/``torque_lower``/``torque_zero`` (PD command crosses
         ``+-maximum_torque`` or 0), ``upper_on``/``lower_on``/``upper_off``/``lower_off``
         (thruster switching function crosses ``+-on_angle``, ``+-off_angle``). Then one
-        ``end_<i>`` per phase end, then the domain limits.
+        ``end_<i>`` per phase end, then the domain limits, then the guards (:data:`GUARDS`,
+        :meth:`guards`): the end body or the spacecraft at the surface, ``l / r`` at its limit.
         """
         at = self._at
         specs: list[EventSpec] = []
@@ -605,42 +607,42 @@ class PhaseSystem:
                 return self.domain_limits(y, pars)[i]
             specs.append(EventSpec(name, domain_limit, "decreasing"))
 
-        def below_surface(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
-            spacecraft, end = self.guards(ns, y, pars)[:2]
-            return GUARD_SCALE * (spacecraft * end)  # the first of the two to reach zero
-
-        def length_ratio(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any]) -> Any:
-            return GUARD_SCALE * self.guards(ns, y, pars)[2]
-        specs += [EventSpec("below_surface", below_surface, "decreasing"),
-                  EventSpec("length_ratio", length_ratio, "decreasing")]
+        for i, name in enumerate(GUARDS):
+            def guard(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], i: int = i) -> Any:
+                return GUARD_SCALE * self.guards(ns, y, pars)[i]
+            specs.append(EventSpec(name, guard, "decreasing"))
         return specs
 
     def guards(self, ns: Any, y: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any, Any]:
         """Quantities whose fall through zero means that the model no longer holds.
 
-        The first two are ``(d^2 - R^2) / L^2`` for the spacecraft's point O1 and for the end
-        body, with ``d`` its distance from the planet's centre, ``R`` the surface radius and
+        The first two are ``(d^2 - R^2) / L^2`` for the end body and for the spacecraft's point
+        O1, with ``d`` its distance from the planet's centre, ``R`` the surface radius and
         ``L`` the orbit radius: the spacecraft is at ``r1 e`` and the end body at ``-r2 e`` from
         the centre of mass C, itself at ``r`` up the local vertical, with ``e = (cos phi, sin phi)``,
-        ``r1 = (m2 + m_t / 2) l / m`` and ``r2 = l - r1`` (docs/model.md, section 1), so
-        ``d^2 = r^2 + 2 r r1 cos phi + r1^2`` and ``r^2 - 2 r r2 cos phi + r2^2``. The third is
+        ``r1 = (m2 + m_t / 2) l / m`` and ``r2 = l - r1`` (docs/model.md, section 1). The third is
         ``max_length_ratio - l / r``. ``r`` is the state's on an elliptic orbit, else the orbit
         radius (1 in the dimensionless form, where lengths are in ``L`` and masses in ``m``).
+
+        Written as squares of the components (not ``r^2 - 2 r r2 cos phi + r2^2``): with heyoka,
+        products of functions of ``l`` that the equations also form change how the compiled
+        code rounds the equations' own terms, while these leave every run that reaches no
+        guard bit for bit as it was (checked on every bundled example).
         """
         at = self._at
         l, phi = y[self._y["l"]], y[self._y["phi"]]
         L = pars[at["fixed.orbit_radius"]]
         r = y[self._y["r"]] if "r" in self._y else L
         m = 1.0 if self._m1_0 is None else pars[self._m1_0] + pars[self._m2]
-        # r1 / L = u (k0 + k1 u) with u = l / L, k0 = m2 / m and k1 = rho L / (2 m) (constants)
         u = l * (1.0 / L)
-        r1 = u * (pars[self._m2] / m + (0.5 * pars[self._rho] * L / m) * u)
+        r1 = u * (pars[self._m2] / m + (0.5 * pars[self._rho] * L / m) * u)  # in units of L
         r2 = u - r1
-        R = pars[at["fixed.surface_radius"]]
-        rho = r * (1.0 / L)
-        base = rho * rho - (R / L) * (R / L)  # of parameters alone on a circular orbit
-        along = (2.0 * rho) * ns.cos(phi)
-        return (base + (along + r1) * r1, base + (r2 - along) * r2, pars[at["fixed.max_length_ratio"]] - l / r)
+        centre = r * (1.0 / L)
+        cos, sin = ns.cos(phi), ns.sin(phi)
+        surface = pars[at["fixed.surface_radius"]] / L
+        end = (centre - r2 * cos) ** 2 + (r2 * sin) ** 2 - surface * surface
+        spacecraft = (centre + r1 * cos) ** 2 + (r1 * sin) ** 2 - surface * surface
+        return end, spacecraft, pars[at["fixed.max_length_ratio"]] - l / r
 
     def domain_limits(self, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
         """Quantities whose fall through zero ends the run.
