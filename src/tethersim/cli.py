@@ -292,8 +292,13 @@ def run(
         for path in written:
             typer.echo(f"wrote {path}")
         if not result["ok"]:
+            events = json.loads(ds.attrs.get("events", "[]"))
+            # The event that ended the run says more than its status (which body met the ground).
+            last = events[-1] if events else {}
+            said = f": {last['detail']}" if last.get("kind") == result["status"] \
+                and last.get("detail") != result["status_message"] else ""
             _echo_error(
-                f"the run ended early at t = {result['duration_orbits']:.4g} orbits: {result['status_message']} "
+                f"the run ended early at t = {result['duration_orbits']:.4g} orbits: {result['status_message']}{said} "
                 f"(the result is in {output})"
             )
             raise typer.Exit(EXIT_RUN_FAILED)

@@ -465,6 +465,13 @@ class ScipyEngine:
         DOP853's step size with them).
         """
         rhs, functions, non_finite_derivative = self.functions(system, pars, tension_function)
+        unchecked = rhs
+
+        def rhs(t: float, y: Sequence[float]) -> list[float]:
+            derivatives = unchecked(t, y)
+            if non_finite_derivative():
+                raise _NonFinite(t)  # ends the propagation at the last accepted step
+            return derivatives
         if step_callback is not None:
             plain_rhs = rhs
 
@@ -484,7 +491,7 @@ class ScipyEngine:
         limit = self.max_steps if max_steps is None else max_steps
         start = np.asarray(y0, dtype=float)
         stepped = _step_dop853(rhs, float(t0), start, np.asarray(grid, dtype=float), events, directions, rtol, atol,
-                               limit, deadline, non_finite_derivative)
+                               limit, deadline)
         states, sol_times = stepped.states, stepped.times
         stop = "end"
         stop_time, stop_state = float(grid[-1]), (states[-1] if len(states) else start)
@@ -510,6 +517,10 @@ class ScipyEngine:
                              stepped.n_evaluations)
 
 
+class _NonFinite(ArithmeticError):
+    """A right-hand side of the scipy engine was not finite (raised through DOP853's step)."""
+
+
 @dataclass
 class _Stepped:
     """What :func:`_step_dop853` reached: the samples on the grid and why it stopped."""
@@ -528,34 +539,40 @@ class _Stepped:
 
 def _step_dop853(rhs: Callable, t0: float, y0: np.ndarray, grid: np.ndarray, events: list[Callable],
                  directions: np.ndarray, rtol: float, atol: np.ndarray, max_evaluations: int,
-                 deadline: float | None, non_finite: Callable[[], bool]) -> _Stepped:
+                 deadline: float | None) -> _Stepped:
     """scipy's DOP853 stepped to ``grid[-1]`` as ``solve_ivp(..., t_eval=grid, events=...)``
     steps it (terminal events of the given directions, each located by ``brentq`` on the
     step's dense output to ``4 eps``), with the same floating-point operations, so the same
     samples, and a check after each step: a budget of right-hand-side evaluations
-    (``max_evaluations``, 0: none), a wall-clock ``deadline`` and ``non_finite()``, whether a
-    derivative was not finite (then also at once after the first evaluations, which set the
-    first step size: from NaN derivatives it would be NaN and DOP853 would never return).
+    (``max_evaluations``, 0: none) and a wall-clock ``deadline``. ``rhs`` raises
+    :class:`_NonFinite` on derivatives that are not finite, which ends the stepping at once at
+    the last accepted step (from NaN derivatives at the start DOP853's first step size would be
+    NaN, and it would never return; later, it would shrink its step until it failed).
     """
     from scipy.integrate import DOP853
     from scipy.optimize import brentq
 
-    solver = DOP853(rhs, t0, y0, float(grid[-1]), vectorized=False, rtol=rtol, atol=atol)
     times: list[np.ndarray] = []
     states: list[np.ndarray] = []
+    try:
+        solver = DOP853(rhs, t0, y0, float(grid[-1]), vectorized=False, rtol=rtol, atol=atol)
+    except _NonFinite as failed:  # the derivatives at the start (one evaluation), or at the first trial point (two)
+        return _Stepped(np.empty(0), np.empty((0, y0.size)), 1 if failed.args[0] == t0 else 2, stop="non_finite",
+                        stop_time=t0, stop_state=y0)
 
     def stepped(**why: Any) -> _Stepped:
         ts = np.hstack(times) if times else np.empty(0)
         ys = np.hstack(states).T if states else np.empty((0, y0.size))
         return _Stepped(ts, ys, int(solver.nfev), **why)
 
-    if non_finite():
-        return stepped(stop="non_finite", stop_time=t0, stop_state=y0)
     g = [event(t0, y0) for event in events]
     clock = time.perf_counter
     grid_index = 0
     while True:
-        solver.step()
+        try:
+            solver.step()
+        except _NonFinite:  # the solver is still at its last accepted step
+            return stepped(stop="non_finite", stop_time=float(solver.t), stop_state=np.asarray(solver.y))
         if solver.status == "failed":
             return stepped(failed=True)
         t_old, t, y = solver.t_old, solver.t, solver.y
@@ -586,8 +603,6 @@ def _step_dop853(rhs: Callable, t0: float, y0: np.ndarray, grid: np.ndarray, eve
             return stepped(event=terminal[0], event_time=terminal[1], event_state=np.asarray(y))
         if solver.status == "finished":
             return stepped()
-        if non_finite():
-            return stepped(stop="non_finite", stop_time=float(t), stop_state=np.asarray(y))
         if max_evaluations and solver.nfev >= max_evaluations:
             return stepped(stop="step_limit", stop_time=float(t), stop_state=np.asarray(y))
         if deadline is not None and clock() >= deadline:

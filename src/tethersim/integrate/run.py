@@ -197,6 +197,9 @@ class _Driver:
         deployer) stops the run or starts clipped, as ``on_slack`` says."""
         demand, floor, ceiling = self.demand_and_limits(system, phase, t, y, pars)
         t_si = t * self.scaling.time
+        if not math.isfinite(demand):
+            self.events.append(Event(t_si, "non_finite", f"the law asks for {demand!r} N at its start: run stopped"))
+            return RunStatus.NON_FINITE
         if system.has_deployer:
             if demand < floor:
                 self.modes.tension = "floor"
