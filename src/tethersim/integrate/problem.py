@@ -53,8 +53,10 @@ class ProblemError(ValueError):
 DEFAULT_MAX_LENGTH_RATIO = 0.1
 
 #: Output samples a run may have: ``duration / output_step`` [1]. Every sample is held in
-#: memory several times over (the engines' grid and states, the Trajectory, some 60 variables of
-#: the Dataset, about 0.7 kB a sample in all), so a million samples is under 1 GiB.
+#: memory several times over (the engines' grid and states, the Trajectory, the 41 variables of
+#: the demo's Dataset at 336 bytes a sample): ``simulate`` peaks at 0.6 kB a sample (measured
+#: on the demo at 164 037 samples), so a million samples take about 0.6 GB; the 1.6e10 of
+#: ``output_step = 1e-6 s`` asked for 122 GiB before they were refused.
 MAX_OUTPUT_SAMPLES = 1_000_000
 
 #: Smallest tolerance of the engines [1]: a quarter of the machine epsilon of float64
