@@ -222,7 +222,8 @@ class _ProgressBar:
             self._progress = Progress(TextColumn("integrating"), BarColumn(), TaskProgressColumn(),
                                       TimeElapsedColumn(), TimeRemainingColumn(), transient=True)
             self._progress.start()
-            self._task = self._progress.add_task("integrating", total=1.0, completed=self._fraction)
+            self._task = self._progress.add_task("integrating", total=1.0)
+            self._progress.update(self._task, completed=self._fraction)
 
     def __call__(self, fraction: float) -> None:
         if not self.enabled:

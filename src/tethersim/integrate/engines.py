@@ -5,9 +5,10 @@
 model and law values are runtime parameters, so one compiled integrator serves many runs.
 Events are located exactly on the Taylor polynomials.
 
-``ScipyEngine`` (fallback): scipy ``solve_ivp`` with DOP853 on the same right-hand side
-evaluated with ``math``; events located by scipy's root finder on the dense output. It is
-the engine of Python-callable laws.
+``ScipyEngine`` (fallback): scipy's DOP853 on the same right-hand side evaluated with
+``math``, stepped as ``solve_ivp`` steps it (the same samples), events located by ``brentq``
+on the dense output, with a step budget, a wall-clock limit and a stop at the first
+non-finite derivative checked as it goes. It is the engine of Python-callable laws.
 
 Both propagate one segment over a grid of output times and stop at the first terminal
 event, reporting which one.
@@ -362,7 +363,7 @@ RTOL_FLOOR = 100 * np.finfo(float).eps
 
 
 class ScipyEngine:
-    """scipy ``solve_ivp`` DOP853 on the same right-hand side, evaluated with ``math``.
+    """scipy's DOP853 on the same right-hand side, evaluated with ``math`` (see :func:`_step_dop853`).
 
     ``rtol`` is the tolerance (at least :data:`RTOL_FLOOR`); ``atol`` is ``rtol`` times the
     scale of each integrated variable (the same scales as the heyoka engine's).
@@ -464,20 +465,18 @@ class ScipyEngine:
         after the step size has collapsed (or never, when the first derivatives are NaN and
         DOP853's step size with them).
         """
-        rhs, functions, non_finite_derivative = self.functions(system, pars, tension_function)
-        unchecked = rhs
+        unchecked, functions, non_finite_derivative = self.functions(system, pars, tension_function)
 
-        def rhs(t: float, y: Sequence[float]) -> list[float]:
+        def checked(t: float, y: Sequence[float]) -> list[float]:
             derivatives = unchecked(t, y)
             if non_finite_derivative():
                 raise _NonFinite(t)  # ends the propagation at the last accepted step
             return derivatives
+        rhs = checked
         if step_callback is not None:
-            plain_rhs = rhs
-
             def rhs(t: float, y: Sequence[float]) -> list[float]:
                 step_callback(t)
-                return plain_rhs(t, y)
+                return checked(t, y)
         events, names = [], []
         sign = {"any": 0.0, "increasing": 1.0, "decreasing": -1.0}
         for spec in system.events():
