@@ -8,7 +8,7 @@
 (c) **command line**: a ``tethersim run examples/demo.toml -o x.nc`` process (the
     virtual environment's ``tethersim``, cache warm) against ``python -c "import heyoka,
     xarray"``, the imports it cannot avoid. Goal: within 1.5x.
-(d) **scipy right-hand side per call**: the function the scipy engine gives ``solve_ivp``
+(d) **scipy right-hand side per call**: the function the scipy engine gives DOP853
     on the demo (taut phase), against the plain inlined script's right-hand side
     (``baselines.plain_system``) at the same states; also the engine's right-hand side as it
     was before it was generated (``ScipyEngine.generated_code = False``: the system's
@@ -143,20 +143,20 @@ def cli_against_imports(rounds: int) -> Result:
 
 def scipy_right_hand_side(problem: Any, generated: bool = True, n_record: int = 200
                           ) -> tuple[Callable, list[tuple[float, np.ndarray]]]:
-    """The right-hand side the scipy engine gives ``solve_ivp`` in the last propagation of a
-    run of ``problem`` (the demo's taut phase), and the first ``n_record`` calls' arguments.
+    """The right-hand side the scipy engine gives DOP853 in the last propagation of a run of
+    ``problem`` (the demo's taut phase), and the first ``n_record`` calls' arguments.
 
-    ``solve_ivp`` is looked up by the engine at each propagation; it is replaced for the run
-    by a spy that keeps the function and records the arguments it is called with.
+    ``scipy.integrate.DOP853`` is looked up by the engine at each propagation; it is replaced
+    for the run by a spy that keeps the function and records the arguments it is called with.
     """
     import scipy.integrate
 
     from tethersim.integrate import ScipyEngine
 
-    original, before = scipy.integrate.solve_ivp, ScipyEngine.generated_code
+    original, before = scipy.integrate.DOP853, ScipyEngine.generated_code
     captured: list[tuple[Callable, list]] = []
 
-    def spy(fun: Callable, t_span: Any, y0: Any, **options: Any) -> Any:
+    def spy(fun: Callable, t0: float, y0: Any, t_bound: float, **options: Any) -> Any:
         calls: list[tuple[float, np.ndarray]] = []
 
         def recording(t: float, y: np.ndarray) -> Any:
@@ -164,14 +164,14 @@ def scipy_right_hand_side(problem: Any, generated: bool = True, n_record: int = 
                 calls.append((t, y.copy()))
             return fun(t, y)
         captured.append((fun, calls))
-        return original(recording, t_span, y0, **options)
+        return original(recording, t0, y0, t_bound, **options)
 
-    scipy.integrate.solve_ivp = spy
+    scipy.integrate.DOP853 = spy  # type: ignore[assignment, misc]
     ScipyEngine.generated_code = generated
     try:
         run(with_tolerance(problem, 1e-10, engine="scipy"))
     finally:
-        scipy.integrate.solve_ivp = original
+        scipy.integrate.DOP853 = original  # type: ignore[misc]
         ScipyEngine.generated_code = before
     return captured[-1]
 

@@ -107,6 +107,16 @@ def test_validates_error_names_the_field_its_value_and_unit(tmp_path, case: str)
     assert expected in result.stderr
 
 
+def test_validate_refuses_a_capsule_flight_of_too_many_samples(tmp_path) -> None:
+    text = (ROOT / "examples" / "yes2_return.toml").read_text(encoding="utf-8")
+    old = 'output_step = "1 s"                             # spacing of the flight\'s samples [s]'
+    assert text.count(old) == 1
+    path = tmp_path / "case.toml"
+    path.write_text(text.replace(old, 'output_step = "1e-6 s"'), encoding="utf-8")
+    result = runner.invoke(cli.app, ["validate", str(path)])
+    assert (result.exit_code, 'capsule.output_step = "1e-6 s": 8.64e+10 samples' in result.stderr) == (2, True)
+
+
 def test_the_tightest_tolerance_of_the_project_is_still_accepted(tmp_path) -> None:
     """1e-16, the benchmarks' reference tolerance, is above the floor (5.6e-17)."""
     assert runner.invoke(cli.app, ["validate", str(_scenario(tmp_path, tolerance="1e-16"))]).exit_code == 0

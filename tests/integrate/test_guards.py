@@ -18,6 +18,7 @@ from tethersim.integrate.engines import HeyokaEngine
 from tethersim.integrate.problem import (
     DEFAULT_MAX_LENGTH_RATIO,
     CircularOrbit,
+    EllipticOrbit,
     EventSettings,
     InitialTetherState,
     Problem,
@@ -136,12 +137,20 @@ def test_the_run_stops_at_max_length_ratio(make_problem, engine) -> None:
     assert trajectory.state[-1, 4] / trajectory.state[-1, 0] == pytest.approx(RATIO, rel=1e-12)
 
 
-def test_the_default_length_ratio_is_where_the_summary_says_the_model_stops() -> None:
-    assert EventSettings().max_length_ratio == DEFAULT_MAX_LENGTH_RATIO == MODEL_RANGE_LENGTH_OVER_RADIUS
+def test_a_scenarios_length_ratio_is_where_the_summary_says_the_model_stops() -> None:
+    from tethersim.io.scenario import Scenario
+
+    ratio = Scenario.from_toml(DEMO).to_problem().events.max_length_ratio
+    assert ratio == DEFAULT_MAX_LENGTH_RATIO == MODEL_RANGE_LENGTH_OVER_RADIUS
+
+
+def test_a_problem_built_in_python_has_no_length_ratio_guard_unless_given() -> None:
+    """The equations may be studied beyond their physics (tests/physics deploy to l >> r)."""
+    assert EventSettings().max_length_ratio is None
 
 
 @pytest.mark.parametrize("events, l, phi, match", [
-    (EventSettings(), 0.2 * (EARTH.radius + 330e3), 0.0, "initial length = .* of the orbit radius"),
+    (EventSettings(max_length_ratio=0.1), 0.2 * (EARTH.radius + 330e3), 0.0, "initial length = .* of the orbit radius"),
     (EventSettings(surface_radius=EARTH.radius), 20e3, 0.0, "initial length = .* puts the end body"),
     (EventSettings(surface_radius=EARTH.radius), 20e3, math.pi, "initial length = .* puts the spacecraft"),
 ], ids=["beyond the ratio", "end body underground", "spacecraft underground"])
@@ -150,6 +159,25 @@ def test_a_start_outside_the_model_is_refused(make_problem, events, l: float, ph
     with pytest.raises(ProblemError, match=match):
         make_problem(ConstantTension(tension=1.0), duration=600.0, output_step=10.0, l=l, phi=phi, params=params,
                      orbit=LOW_ORBIT if events.surface_radius else None, events=events)
+
+
+@pytest.mark.parametrize("speed, match", [(1.5, "orbit eccentricity = .*: the orbit is not bound"),
+                                          (0.9, "orbit perigee radius = .*: at or below the surface")],
+                         ids=["escaping", "perigee underground"])
+def test_an_orbit_that_is_not_bound_or_meets_the_ground_is_refused(make_problem, speed: float, match: str) -> None:
+    """Started at 330 km at 1.5 (0.9) times the circular speed: above escape speed (sqrt 2), or
+    at the apogee of an orbit whose perigee, 1 / (2 / 0.81 - 1) of the radius, is underground."""
+    r = EARTH.radius + 330e3  # m
+    rate = speed * circular_rate()
+    orbit = EllipticOrbit(r=r, r_dot=0.0, theta=0.0, theta_dot=rate, semi_major_axis=r)
+    with pytest.raises(ProblemError, match=match):
+        make_problem(ConstantTension(tension=1.0), duration=600.0, output_step=10.0, l=100.0, orbit=orbit,
+                     events=EventSettings(surface_radius=EARTH.radius))
+
+
+def test_an_apogee_whose_eccentricity_rounds_to_one_is_refused() -> None:
+    with pytest.raises(ProblemError, match="eccentricity .* rounds to 1"):
+        EllipticOrbit.from_perigee_apogee(EARTH.mu, EARTH.radius + 330e3, 1e23, 0.0)
 
 
 @pytest.mark.parametrize("max_length_ratio", [0.0, -0.1, 1.5, math.nan])

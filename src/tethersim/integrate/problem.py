@@ -154,11 +154,13 @@ class EventSettings:
         Length [m] at which a retrieval ends with status ``retracted`` (the end body is
         docked). ``0`` leaves only the model's own limit: near ``l = 0`` the angle equation
         is singular (``I_C -> 0``) and such a run ends as ``non_finite``.
-    max_length_ratio : float
+    max_length_ratio : float or None
         ``l / r`` (tether length over the distance of the centre of mass from the planet's
         centre) at which the run ends with status ``length_ratio``: the model keeps the
         potential to second order in ``l / r``, so beyond it the neglected terms are of
-        relative size ``l / r`` [1]. Default :data:`DEFAULT_MAX_LENGTH_RATIO`; at most 1.
+        relative size ``l / r`` [1]; at most 1. A scenario's default is
+        :data:`DEFAULT_MAX_LENGTH_RATIO`; ``None`` (the default of a Problem built in
+        Python, where the equations may be studied beyond their physics): no such guard.
     surface_radius : float or None
         Radius [m] of the central body's surface, a sphere: the spacecraft or the end body
         reaching it ends the run with status ``below_surface``. The scenario gives the
@@ -172,11 +174,11 @@ class EventSettings:
     law_after_target: TensionLaw | None = None
     on_slack: Literal["stop", "clip"] = "stop"
     minimum_length: float = 0.0
-    max_length_ratio: float = DEFAULT_MAX_LENGTH_RATIO
+    max_length_ratio: float | None = None
     surface_radius: float | None = None
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.max_length_ratio <= 1.0:
+        if self.max_length_ratio is not None and not 0.0 < self.max_length_ratio <= 1.0:
             raise ProblemError(f"max_length_ratio = {self.max_length_ratio!r}: expected a ratio l/r above 0 and at most 1")
         if self.surface_radius is not None and not (0.0 < self.surface_radius < math.inf):
             raise ProblemError(f"surface_radius = {self.surface_radius!r} m: must be positive and finite")
@@ -487,7 +489,7 @@ class Problem:
         """The run starts inside the model's range: ``l / r`` below its limit, both bodies above the surface."""
         r = self.orbit.radius if isinstance(self.orbit, CircularOrbit) else self.orbit.r
         limit = self.events.max_length_ratio
-        if not self.initial.l / r < limit:
+        if limit is not None and not self.initial.l / r < limit:
             raise ProblemError(
                 f"initial length = {self.initial.l!r} m: {self.initial.l / r:.4g} of the orbit radius ({r:.6g} m), "
                 f"at or beyond max_length_ratio = {limit!r}, where the model (second order in l/r) stops"

@@ -22,7 +22,7 @@ from tethersim.control.tension import CallableTension
 from tethersim.integrate.engines import HeyokaEngine, ScipyEngine, SegmentResult
 from tethersim.integrate.nominal import resolve_nominal_programmes
 from tethersim.integrate.problem import CircularOrbit, Event, Phase, Problem, ProblemError, RunStatus, Trajectory
-from tethersim.integrate.system import DOMAIN_LIMITS, GUARDS, Modes, PhaseSystem, Scaling, integrated_variables
+from tethersim.integrate.system import DOMAIN_LIMITS, GUARDS, NO_LENGTH_RATIO, Modes, PhaseSystem, Scaling, integrated_variables
 from tethersim.model._layouts import ELLIPTIC_STATE, STATES
 
 __all__ = ["run"]
@@ -151,7 +151,7 @@ class _Driver:
             exit_reference=p.tension_reference == "exit" and phase.law.kind == "tension",
             deployer=p.deployer, attitude=p.attitude, end_values=[end.value for end in phase.ends],
             phase_start=phase_start, orbit_radius=radius, surface_radius=p.events.surface_radius or 0.0,
-            max_length_ratio=p.events.max_length_ratio)
+            max_length_ratio=NO_LENGTH_RATIO if p.events.max_length_ratio is None else p.events.max_length_ratio)
 
     def engine(self, phase: Phase) -> HeyokaEngine | ScipyEngine:
         settings = self.problem.solver
@@ -312,7 +312,7 @@ class _Driver:
                                      f"(a sphere of radius {radius:.6g} m): run stopped"))
             return True, RunStatus.BELOW_SURFACE
         if name == "length_ratio":
-            ratio = self.problem.events.max_length_ratio
+            ratio = self.problem.events.max_length_ratio or NO_LENGTH_RATIO
             self.events.append(Event(t_si, name, f"the tether reached {ratio:.6g} of the orbit radius (max_length_ratio), "
                                      "beyond the model's range: run stopped"))
             return True, RunStatus.LENGTH_RATIO

@@ -85,6 +85,10 @@ GUARDS = ("surface_end_body", "surface_spacecraft", "length_ratio")
 #: of order 1: a run that never reaches a guard takes the same steps as without the guards.
 #: (The factor moves no event: heyoka and scipy find the same roots of a scaled function.)
 GUARD_SCALE = 2.0**-20
+#: The largest ``l / r`` of a run without that guard [1]: the guard's function,
+#: ``GUARD_SCALE (NO_LENGTH_RATIO - l / r)``, is then at most 1, which heyoka's norms (at least 1)
+#: never see, and it crosses zero only at ``l = 2**20 r``.
+NO_LENGTH_RATIO = 2.0**20
 #: Events of a law's demand (its sign and the deployer's limits), which a Python-callable law changes.
 DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
 #: The quadratures, by the quantity they stand for: the work of the tension's generalised
@@ -376,7 +380,7 @@ class PhaseSystem:
                          law: TensionLaw, modes: Modes, minimum_length: float, *, exit_reference: bool = False,
                          deployer: Deployer | None = None, attitude: AttitudeControl | None = None,
                          end_values: Sequence[float] = (), phase_start: float = 0.0, orbit_radius: float = 1.0,
-                         surface_radius: float = 0.0, max_length_ratio: float = 1.0) -> list[float]:
+                         surface_radius: float = 0.0, max_length_ratio: float = NO_LENGTH_RATIO) -> list[float]:
         """All runtime parameters, in integration units (``end_values``, ``phase_start``,
         ``orbit_radius`` [m] and ``surface_radius`` [m] given in SI).
 

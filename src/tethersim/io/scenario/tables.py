@@ -33,7 +33,9 @@ from tethersim.control.deployer import Deployer, DeployerError
 from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS, generation
 from tethersim.integrate.problem import (
     END_QUANTITIES,
+    DEFAULT_MAX_LENGTH_RATIO,
     FORMULATIONS,
+    MAX_OUTPUT_SAMPLES,
     EngineName,
     CircularOrbit,
     EllipticOrbit,
@@ -547,7 +549,7 @@ class EventsTable(_Table):
         _Quantity(DIMENSIONLESS, "tether length over orbit radius l/r at which the run ends (status length_ratio): "
                   "the model keeps the potential to second order in l/r", lower=0.0, upper=1.0,
                   reason="not a ratio of the tether length to the orbit radius"),
-    ] = _EVENT_DEFAULTS.max_length_ratio
+    ] = DEFAULT_MAX_LENGTH_RATIO
 
 
 class SimulationTable(_Table):
@@ -738,6 +740,10 @@ class CapsuleTable(_Table):
         if self.output_step > self.time_limit:
             raise _TableError(("output_step",), f"longer than the flight's time limit; expected <= time_limit "
                                                 f"({_number(self.time_limit)} s)")
+        if self.time_limit / self.output_step > MAX_OUTPUT_SAMPLES:  # as [simulation] output_step
+            raise _TableError(("output_step",), f"{self.time_limit / self.output_step:.4g} samples over the flight's "
+                                                f"time limit, more than the {MAX_OUTPUT_SAMPLES} a result may hold; "
+                                                f"expected >= {_number(self.time_limit / MAX_OUTPUT_SAMPLES)} s")
         return self
 
     def build(self) -> ReturnSettings:
