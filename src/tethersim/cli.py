@@ -23,10 +23,13 @@ Commands
 Exit codes
 ----------
 0
-    Success (``run``: the run ended as the scenario intended: end time, target or minimum length).
+    Success (``run``: the run ended as the scenario intended: ``completed``, ``target_reached``,
+    ``phases_complete``, ``retracted`` or ``released``).
 1
-    ``run`` only: the run ended early in a failure status (slack tether, spent spacecraft mass, non-finite state,
-    step limit, integrator failure). The result is still written: failure is data.
+    ``run`` only: the run ended early in a failure status (``slack``, ``mass_exhausted``,
+    ``below_surface``: a body reached the surface, ``length_ratio``: the tether left the model's
+    range, ``non_finite``, ``step_limit``, ``wall_time_limit``, ``failed``). The result is still
+    written: failure is data.
 2
     Bad input: an invalid scenario (every error is printed, one a line, the first
     ``MAX_REPORTED_ERRORS`` of them), a missing or unreadable file, an output that cannot be
@@ -54,6 +57,7 @@ import enum
 import json
 import platform
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -249,7 +253,10 @@ def _scenario_inputs(path: Path, loaded: Any) -> list[tuple[str, Path]]:
 class _ProgressBar:
     """Progress callback that shows a rich progress bar once a run has lasted ``delay`` s.
 
-    Nothing is shown when ``enabled`` is false (standard output is not a terminal).
+    The bar appears after ``delay`` s even when the run has reported nothing yet (a compile,
+    a first step that takes long, a run whose steps have collapsed): a timer starts it, and
+    its elapsed time keeps moving while the fraction does not. Nothing is shown when
+    ``enabled`` is false (standard output is not a terminal).
     """
 
     def __init__(self, enabled: bool, delay: float = PROGRESS_DELAY) -> None:
@@ -258,28 +265,51 @@ class _ProgressBar:
         self._start = time.monotonic()
         self._progress: Progress | None = None
         self._task: TaskID | None = None
+        self._fraction = 0.0
+        self._closed = False
+        self._lock = threading.Lock()
+        self._timer: threading.Timer | None = None
+        if enabled:
+            self._timer = threading.Timer(delay, self._show)
+            self._timer.daemon = True
+            self._timer.start()
+
+    def _show(self) -> None:
+        """Start the bar at the fraction reached so far (from the timer or a report)."""
+        with self._lock:
+            if self._progress is not None or self._closed:
+                return
+            from rich.progress import (BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn,
+                                       TimeRemainingColumn)
+
+            self._progress = Progress(TextColumn("integrating"), BarColumn(), TaskProgressColumn(),
+                                      TimeElapsedColumn(), TimeRemainingColumn(), transient=True)
+            self._progress.start()
+            self._task = self._progress.add_task("integrating", total=1.0)
+            self._progress.update(self._task, completed=self._fraction)
 
     def __call__(self, fraction: float) -> None:
         interrupts.check()  # called on every step of the integration: a swallowed interrupt stops it
         if not self.enabled:
             return
+        self._fraction = min(max(float(fraction), 0.0), 1.0)
         if self._progress is None:
             if time.monotonic() - self._start < self.delay:
                 return
-            from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
-
-            self._progress = Progress(TextColumn("integrating"), BarColumn(), TaskProgressColumn(),
-                                      TimeRemainingColumn(), transient=True)
-            self._progress.start()
-            self._task = self._progress.add_task("integrating", total=1.0)
-        assert self._task is not None
-        self._progress.update(self._task, completed=min(max(float(fraction), 0.0), 1.0))
+            self._show()
+        with self._lock:
+            if self._progress is not None and self._task is not None:
+                self._progress.update(self._task, completed=self._fraction)
 
     def close(self) -> None:
-        """Remove the bar from the terminal."""
-        if self._progress is not None:
-            self._progress.stop()
-            self._progress = None
+        """Remove the bar from the terminal (and stop the timer that would start it)."""
+        if self._timer is not None:
+            self._timer.cancel()
+        with self._lock:
+            self._closed = True
+            if self._progress is not None:
+                self._progress.stop()
+                self._progress = None
 
 
 @app.command()
@@ -327,8 +357,13 @@ def run(
         for path in written:
             typer.echo(f"wrote {path}")
         if not result["ok"]:
+            events = json.loads(ds.attrs.get("events", "[]"))
+            # The event that ended the run says more than its status (which body met the ground).
+            last = events[-1] if events else {}
+            said = f": {last['detail']}" if last.get("kind") == result["status"] \
+                and last.get("detail") != result["status_message"] else ""
             _echo_error(
-                f"the run ended early at t = {result['duration_orbits']:.4g} orbits: {result['status_message']} "
+                f"the run ended early at t = {result['duration_orbits']:.4g} orbits: {result['status_message']}{said} "
                 f"(the result is in {output})"
             )
             raise typer.Exit(EXIT_RUN_FAILED)

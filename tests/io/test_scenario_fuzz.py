@@ -89,14 +89,6 @@ TEXT_EXAMPLES = 500
 FUZZ = settings(derandomize=True, database=None, deadline=None, print_blob=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
-# Fields whose numeric limits the `guards` branch adds (output samples, tolerances, the orbit:
-# eccentricity < 1, finite, perigee above the surface; e.g. apogee_altitude = "1e20 km" fails
-# validation with ZeroDivisionError); their mutations are left out until that branch is merged.
-# Found here: orbit.altitude = "3.3e+302 km" (OverflowError), orbit.apogee_altitude = "6e+32 km"
-# (ZeroDivisionError).
-GUARDED_FIELDS: set[tuple[str, ...]] = {("orbit", "altitude"), ("orbit", "perigee_altitude"),
-                                        ("orbit", "apogee_altitude")}
-
 #: Numbers as a user may write them by mistake.
 ODD_NUMBERS = [0, -1, 1, 0.0, -0.0, 1e-300, 5e-324, 1e300, 1.7976931348623157e308, math.inf, -math.inf, math.nan,
                10**400, -(10**400), 2**63, 3]
@@ -138,11 +130,6 @@ def _paths(document: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]
         found.append(path)
         found += _paths(value, path)
     return found
-
-
-def _guarded(path: tuple[Any, ...]) -> bool:
-    names = tuple(str(part) for part in path if isinstance(part, str))
-    return any(names[: len(field)] == field for field in GUARDED_FIELDS)
 
 
 def _container(document: Any, path: tuple[Any, ...]) -> Any:
@@ -196,7 +183,7 @@ def mutated_documents(draw: st.DrawFn) -> tuple[str, dict[str, Any]]:
     seed = draw(st.sampled_from(SEEDS))
     document = copy.deepcopy(DOCUMENTS.get(seed) or VARIANTS[seed])
     for _ in range(draw(st.sampled_from([1, 1, 1, 2, 4]))):  # mostly one: a second error can hide the first's effect
-        paths = [path for path in _paths(document) if not _guarded(path)]
+        paths = list(_paths(document))
         leaves = [path for path in paths if not isinstance(_container(document, path)[path[-1]], (dict, list))]
         if not paths:
             break
@@ -252,7 +239,7 @@ def _swept_fields() -> list[tuple[str, tuple[Any, ...]]]:
             number = isinstance(value, (int, float)) and not isinstance(value, bool)
             field = (tuple("[]" if isinstance(part, int) else part for part in path),
                      document.get("tension", {}).get("law"), document["orbit"]["kind"])
-            if (number or (isinstance(value, str) and QUANTITY.fullmatch(value))) and not _guarded(path) \
+            if (number or (isinstance(value, str) and QUANTITY.fullmatch(value))) \
                     and field not in seen:
                 seen.add(field)
                 fields.append((seed, path))

@@ -61,15 +61,34 @@ __all__ = ["EventSpec", "Modes", "PhaseSystem", "Scaling", "integrated_variables
 
 #: The fixed block of runtime parameters, after the model parameters: the reference rate of
 #: the laws, the weights of the tension's sources (the modes of the deployer and of slack),
-#: the length that ends a retrieval, whether a tension law gives the exit tension, and the
-#: time at which the phase started.
+#: the length that ends a retrieval, whether a tension law gives the exit tension, the
+#: time at which the phase started, and the guards' values: the radius of the orbit (of a
+#: circular one; the elliptic one's start, the guards' unit of length), the radius of the
+#: surface (0: no surface guard) and the largest ``l / r``.
 FIXED_PARS = Layout(("omega_ref", "w_demand", "w_floor", "w_ceiling", "minimum_length", "exit_reference",
-                     "phase_start"), ("rad s-1", "1", "1", "1", "m", "1", "s"))
+                     "phase_start", "orbit_radius", "surface_radius", "max_length_ratio"),
+                    ("rad s-1", "1", "1", "1", "m", "1", "s", "m", "m", "1"))
 #: The weights ``(w_demand, w_floor, w_ceiling)`` of each tension mode.
 TENSION_WEIGHTS = {"law": (1.0, 0.0, 0.0), "floor": (0.0, 1.0, 0.0), "ceiling": (0.0, 0.0, 1.0),
                    "clipped": (0.0, 0.0, 0.0)}
 #: Events that end a run at the limits of its length (see PhaseSystem.domain_limits).
 DOMAIN_LIMITS = ("retracted", "mass_exhausted")
+#: Events that end a run where the model stops holding (see PhaseSystem.guards): a body at the
+#: surface, the tether no longer short against the orbit radius.
+GUARDS = ("surface_end_body", "surface_spacecraft", "length_ratio")
+#: Factor of the guards' event functions [1], an exact power of two. heyoka counts the event
+#: functions in its step-size control (the infinity norms of their values and of their last
+#: Taylor coefficients join the state's), so an event whose norms exceeded the state's and
+#: the domain limits' would shorten or lengthen the steps of a run it never ends. The guards'
+#: functions are ratios of order 1 or below (``l / r``, squared distances over the orbit
+#: radius squared); scaled by 2**-20 their norms stay below those of the scaled state, which are
+#: of order 1: a run that never reaches a guard takes the same steps as without the guards.
+#: (The factor moves no event: heyoka and scipy find the same roots of a scaled function.)
+GUARD_SCALE = 2.0**-20
+#: The largest ``l / r`` of a run without that guard [1]: the guard's function,
+#: ``GUARD_SCALE (NO_LENGTH_RATIO - l / r)``, is then at most 1, which heyoka's norms (at least 1)
+#: never see, and it crosses zero only at ``l = 2**20 r``.
+NO_LENGTH_RATIO = 2.0**20
 #: Events of a law's demand (its sign and the deployer's limits), which a Python-callable law changes.
 DEMAND_EVENTS = ("tension_zero", "demand_floor", "demand_ceiling")
 #: The quadratures, by the quantity they stand for: the work of the tension's generalised
@@ -360,17 +379,23 @@ class PhaseSystem:
     def parameter_vector(self, params: Parameters, omega: float, omega_ref: float, scaling: Scaling,
                          law: TensionLaw, modes: Modes, minimum_length: float, *, exit_reference: bool = False,
                          deployer: Deployer | None = None, attitude: AttitudeControl | None = None,
-                         end_values: Sequence[float] = (), phase_start: float = 0.0) -> list[float]:
-        """All runtime parameters, in integration units (``end_values`` and ``phase_start`` in SI).
+                         end_values: Sequence[float] = (), phase_start: float = 0.0, orbit_radius: float = 1.0,
+                         surface_radius: float = 0.0, max_length_ratio: float = NO_LENGTH_RATIO) -> list[float]:
+        """All runtime parameters, in integration units (``end_values``, ``phase_start``,
+        ``orbit_radius`` [m] and ``surface_radius`` [m] given in SI).
 
         Built by name (:attr:`parameters`); each value is scaled by the unit of its layout.
+        ``orbit_radius`` is the circular orbit's radius (the elliptic one's at the start),
+        ``surface_radius`` the surface the bodies must stay above (0: anywhere) and
+        ``max_length_ratio`` the largest ``l / r`` (see :meth:`guards`).
         """
         w_demand, w_floor, w_ceiling = TENSION_WEIGHTS[modes.tension]
         blocks: dict[str, dict[str, Any]] = {
             "model": dict(zip(self.model.names, self.model_parameters(params, omega, scaling.length))),
             "fixed": {"omega_ref": omega_ref, "w_demand": w_demand, "w_floor": w_floor, "w_ceiling": w_ceiling,
                       "minimum_length": minimum_length, "exit_reference": 1.0 if exit_reference else 0.0,
-                      "phase_start": phase_start},
+                      "phase_start": phase_start, "orbit_radius": orbit_radius, "surface_radius": surface_radius,
+                      "max_length_ratio": max_length_ratio},
             "deployer": (Deployer.layout().values(deployer.values()) if deployer is not None
                          else dict.fromkeys(Deployer.layout().names, 0.0)),
         }
@@ -522,7 +547,8 @@ class PhaseSystem:
         limit), ``torque_upper``/``torque_lower``/``torque_zero`` (PD command crosses
         ``+-maximum_torque`` or 0), ``upper_on``/``lower_on``/``upper_off``/``lower_off``
         (thruster switching function crosses ``+-on_angle``, ``+-off_angle``). Then one
-        ``end_<i>`` per phase end, then the domain limits.
+        ``end_<i>`` per phase end, then the domain limits, then the guards (:data:`GUARDS`,
+        :meth:`guards`): the end body or the spacecraft at the surface, ``l / r`` at its limit.
         """
         at = self._at
         specs: list[EventSpec] = []
@@ -584,7 +610,43 @@ class PhaseSystem:
             def domain_limit(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], i: int = i) -> Any:
                 return self.domain_limits(y, pars)[i]
             specs.append(EventSpec(name, domain_limit, "decreasing"))
+
+        for i, name in enumerate(GUARDS):
+            def guard(ns: Any, t: Any, y: Sequence[Any], pars: Sequence[Any], i: int = i) -> Any:
+                return GUARD_SCALE * self.guards(ns, y, pars)[i]
+            specs.append(EventSpec(name, guard, "decreasing"))
         return specs
+
+    def guards(self, ns: Any, y: Sequence[Any], pars: Sequence[Any]) -> tuple[Any, Any, Any]:
+        """Quantities whose fall through zero means that the model no longer holds.
+
+        The first two are ``(d^2 - R^2) / L^2`` for the end body and for the spacecraft's point
+        O1, with ``d`` its distance from the planet's centre, ``R`` the surface radius and
+        ``L`` the orbit radius: the spacecraft is at ``r1 e`` and the end body at ``-r2 e`` from
+        the centre of mass C, itself at ``r`` up the local vertical, with ``e = (cos phi, sin phi)``,
+        ``r1 = (m2 + m_t / 2) l / m`` and ``r2 = l - r1`` (docs/model.md, section 1). The third is
+        ``max_length_ratio - l / r``. ``r`` is the state's on an elliptic orbit, else the orbit
+        radius (1 in the dimensionless form, where lengths are in ``L`` and masses in ``m``).
+
+        Written as squares of the components (not ``r^2 - 2 r r2 cos phi + r2^2``): with heyoka,
+        products of functions of ``l`` that the equations also form change how the compiled
+        code rounds the equations' own terms, while these leave every run that reaches no
+        guard bit for bit as it was (checked on every bundled example).
+        """
+        at = self._at
+        l, phi = y[self._y["l"]], y[self._y["phi"]]
+        L = pars[at["fixed.orbit_radius"]]
+        r = y[self._y["r"]] if "r" in self._y else L
+        m = 1.0 if self._m1_0 is None else pars[self._m1_0] + pars[self._m2]
+        u = l * (1.0 / L)
+        r1 = u * (pars[self._m2] / m + (0.5 * pars[self._rho] * L / m) * u)  # in units of L
+        r2 = u - r1
+        centre = r * (1.0 / L)
+        cos, sin = ns.cos(phi), ns.sin(phi)
+        surface = pars[at["fixed.surface_radius"]] / L
+        end = (centre - r2 * cos) ** 2 + (r2 * sin) ** 2 - surface * surface
+        spacecraft = (centre + r1 * cos) ** 2 + (r1 * sin) ** 2 - surface * surface
+        return end, spacecraft, pars[at["fixed.max_length_ratio"]] - l / r
 
     def domain_limits(self, y: Sequence[Any], pars: Sequence[Any]) -> list[Any]:
         """Quantities whose fall through zero ends the run.

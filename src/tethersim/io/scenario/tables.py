@@ -33,7 +33,9 @@ from tethersim.control.deployer import Deployer, DeployerError
 from tethersim.control.registry import ATTITUDE_CONTROLLERS, LAWS, generation
 from tethersim.integrate.problem import (
     END_QUANTITIES,
+    DEFAULT_MAX_LENGTH_RATIO,
     FORMULATIONS,
+    MAX_OUTPUT_SAMPLES,
     EngineName,
     CircularOrbit,
     EllipticOrbit,
@@ -43,6 +45,7 @@ from tethersim.integrate.problem import (
     Problem,
     ProblemError,
     SolverSettings,
+    TOLERANCE_FLOOR,
 )
 from tethersim.model.dimensions import readable
 from tethersim.model.parameters import CENTRAL_BODIES, CentralBody
@@ -553,6 +556,12 @@ class EventsTable(_Table):
         float,
         _non_negative("m", "length at which a retrieval ends (end body docked)", "the minimum length cannot be negative"),
     ] = _EVENT_DEFAULTS.minimum_length
+    max_length_ratio: Annotated[
+        float,
+        _Quantity(DIMENSIONLESS, "tether length over orbit radius l/r at which the run ends (status length_ratio): "
+                  "the model keeps the potential to second order in l/r", lower=0.0, upper=1.0,
+                  reason="not a ratio of the tether length to the orbit radius"),
+    ] = DEFAULT_MAX_LENGTH_RATIO
 
 
 class SimulationTable(_Table):
@@ -577,11 +586,19 @@ class SimulationTable(_Table):
     )
     tolerance: Annotated[
         float,
-        _Quantity(DIMENSIONLESS, "integrator tolerance", lower=0.0, upper=1e-3, reason="not a usable tolerance"),
+        # The floor of float64 (TOLERANCE_FLOOR) is the core's check (SolverSettings).
+        _Quantity(DIMENSIONLESS, f"integrator tolerance (at least {TOLERANCE_FLOOR:.3g}, a quarter of the machine "
+                                 "epsilon)", lower=0.0, upper=1e-3, reason="not a usable tolerance"),
     ] = _SOLVER_DEFAULTS.tolerance
-    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on heyoka's steps in one run (0: none)")] = (
+    max_steps: Annotated[int, Field(strict=True, ge=0, description="upper bound on the steps of one run: heyoka's steps, "
+                                                                    "the scipy engine's right-hand-side evaluations "
+                                                                    "(0: none)")] = (
         _SOLVER_DEFAULTS.max_steps
     )
+    wall_time_limit: Annotated[
+        float,
+        _non_negative("s", "wall-clock time the integration may take (0: no limit)", "a time limit cannot be negative"),
+    ] = _SOLVER_DEFAULTS.wall_time_limit
 
     @model_validator(mode="after")
     def _one_duration(self) -> Self:
@@ -735,6 +752,10 @@ class CapsuleTable(_Table):
         if self.output_step > self.time_limit:
             raise _TableError(("output_step",), f"longer than the flight's time limit; expected <= time_limit "
                                                 f"({_number(self.time_limit)} s)")
+        if self.time_limit / self.output_step > MAX_OUTPUT_SAMPLES:  # as [simulation] output_step
+            raise _TableError(("output_step",), f"{self.time_limit / self.output_step:.4g} samples over the flight's "
+                                                f"time limit, more than the {MAX_OUTPUT_SAMPLES} a result may hold; "
+                                                f"expected >= {_number(self.time_limit / MAX_OUTPUT_SAMPLES)} s")
         return self
 
     def build(self) -> ReturnSettings:
@@ -779,6 +800,10 @@ _PROBLEM_FIELDS = {
     "on_slack": "events.on_slack",
     "on_target": "events.on_target",
     "minimum_length": "events.minimum_length",
+    "max_length_ratio": "events.max_length_ratio",
+    "tolerance": "simulation.tolerance",
+    "max_steps": "simulation.max_steps",
+    "wall_time_limit": "simulation.wall_time_limit",
 }
 
 
