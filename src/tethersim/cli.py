@@ -9,13 +9,16 @@ Commands
     Read and check a scenario down to the problem it builds, integrating nothing; print
     ``ok: NAME`` or every error.
 ``plot RESULT -o DIR``
-    Write the figures of a result file.
+    Write the figures of a result file, or of a study's zarr store (its footprint, histograms,
+    scatter matrix, grid map and sensitivity table, which is printed too).
 ``compare RESULT... -o FIG.png -v VARIABLE...``
     Chosen variables of several result files on common axes.
 ``sweep STUDY -o OUT.zarr [--resume] [--force] [--workers N | --scheduler ADDRESS] [--case K]``
     Run every case of a study (grids and dispersions of a scenario's fields) on Dask
     distributed (``--workers 0``: in this process), writing each chunk of cases to a zarr store
     as it finishes; ``--resume`` finishes an interrupted study; ``--case K`` runs one case alone.
+    A progress bar (cases done, rate, time left) goes to standard error when it is a terminal
+    (``--progress`` / ``--no-progress`` to force it either way).
     A case that fails is recorded with its status; ``sweep`` exits 0 once every case is recorded.
 ``info``
     Versions, formulations, laws, attitude controllers, engines and the compile cache.
@@ -349,21 +352,51 @@ def validate(
         typer.echo(f"ok: {_shown(str(loaded.name))}")
 
 
+def _plot_study(store: Path, out_dir: Path) -> None:
+    """Write the figures and the sensitivity table of a study's store; print the table."""
+    from tethersim.io.files import Output, check_outputs
+    from tethersim.plot.study import STUDY_FILE_NAMES, StudyPlotError, format_sensitivity, plot_study
+    from tethersim.study.store import open_store
+
+    check_outputs([Output("figure folder", out_dir, files=STUDY_FILE_NAMES)], [("the study store", store)])
+    try:
+        written, table = plot_study(open_store(store), out_dir)
+    except StudyPlotError as exc:
+        raise InputError(f"{store}: {exc}") from None
+    typer.echo(format_sensitivity(table))
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
+def _plot_result(result: Path, out_dir: Path) -> None:
+    """Write the figures of a result file (netCDF)."""
+    from tethersim.io.files import Output, check_outputs, read_result
+    from tethersim.plot import FIGURE_NAMES, plot_result
+
+    check_outputs([Output("figure folder", out_dir, files=FIGURE_NAMES)], [("the result file", result)])
+    for path in plot_result(read_result(result), out_dir):
+        typer.echo(f"wrote {path}")
+
+
 @app.command()
 def plot(
     ctx: typer.Context,
-    result: Annotated[Path, typer.Argument(help="Result file (netCDF) written by `tethersim run`.")],
+    result: Annotated[Path, typer.Argument(help="Result file (netCDF) written by `tethersim run`, or the zarr store "
+                                                "of a study written by `tethersim sweep`.")],
     out_dir: Annotated[Path, typer.Option("--output-dir", "-o", help="Folder of the figures (created if needed).")],
     debug: DebugOption = False,
 ) -> None:
-    """Write the figures of a result file."""
+    """Write the figures of a result file, or of a study's store (and print its sensitivity table)."""
     with _reported_errors(_debug_requested(ctx, debug)):
-        from tethersim.io.files import Output, check_outputs, read_result
-        from tethersim.plot import FIGURE_NAMES, plot_result
+        from tethersim.io.study_store import MANIFEST, is_study_store
 
-        check_outputs([Output("figure folder", out_dir, files=FIGURE_NAMES)], [("the result file", result)])
-        for path in plot_result(read_result(result), out_dir):
-            typer.echo(f"wrote {path}")
+        # The one place where the kind of file decides what is drawn.
+        if is_study_store(result):
+            _plot_study(result, out_dir)
+        elif result.is_dir():
+            raise InputError(f"{result} is a folder but not the store of a study (it has no {MANIFEST})")
+        else:
+            _plot_result(result, out_dir)
 
 
 @app.command()
@@ -427,6 +460,9 @@ def sweep(
     case: Annotated[Optional[int], typer.Option(
         "--case", min=0, help="Run this case alone, in this process, and print it (the same numbers as in the "
                               "whole study).")] = None,
+    progress: Annotated[Optional[bool], typer.Option(
+        "--progress/--no-progress", help="Show the progress bar on standard error (default: when it is a "
+                                         "terminal).")] = None,
     debug: DebugOption = False,
 ) -> None:
     """Run every case of a study (grids, dispersions) and write the results to a zarr store."""
@@ -465,14 +501,19 @@ def sweep(
         if not output.parent.is_dir():
             raise InputError(f"output {output}: the folder {output.parent} does not exist")
         from tethersim.study import sweep as run_sweep
+        from tethersim.study.progress import ProgressBar
 
+        bar = ProgressBar(sys.stderr) if (sys.stderr.isatty() if progress is None else progress) else None
         try:
             ds = run_sweep(loaded, output, workers=workers, scheduler=scheduler, resume=resume, force=force,
-                           chunk=chunk)
+                           chunk=chunk, progress=bar)
         except StoreError as exc:
             raise InputError(str(exc)) from None
         except study_error as exc:
             _echo_study_errors(study, exc)
+        finally:
+            if bar is not None:
+                bar.close()
         statuses = [str(s) for s in ds["status"].values]
         counts = {code: statuses.count(code) for code in dict.fromkeys(statuses)}
         typer.echo(f"{loaded.name}: {ds.sizes['case']} cases; " + ", ".join(f"{n} {code}" for code, n in counts.items()))

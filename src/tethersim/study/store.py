@@ -24,22 +24,29 @@ import xarray as xr
 
 from tethersim.io.dataset import tethersim_version, udunits
 from tethersim.io.study import Study, variable_name
+from tethersim.io.study_store import (
+    DISPERSED,
+    GRID_AXIS,
+    INDEX_VARIABLES,
+    MANIFEST,
+    SCENARIO_PATH,
+    TEXT_VARIABLES,
+    frame_attributes,
+    input_long_name,
+)
 from tethersim.study.cases import CaseResult, Nominal, empty_result
 from tethersim.study.metrics import metric_names, metric_unit
 
 __all__ = ["MANIFEST", "StoreError", "create_store", "finished_cases", "open_store", "results_dataset",
            "template", "write_chunk"]
 
-#: Name of the manifest file inside a store.
-MANIFEST = "manifest.json"
-
 #: Layout version of the store (a store of another layout is not resumed).
 LAYOUT = 1
 
-_STRINGS = ("status", "status_message", "mission_status", "mission_status_message")
+_STRINGS = TEXT_VARIABLES
 
 #: The first variables of a study's Dataset, in this order (then the inputs, metrics and histories).
-_ORDER = ("grid_point", "sample", *_STRINGS)
+_ORDER = (*INDEX_VARIABLES, *_STRINGS)
 
 
 class StoreError(ValueError):
@@ -85,9 +92,10 @@ def results_dataset(study: Study, nominal: Nominal, results: Sequence[CaseResult
                       {"long_name": name.replace("_", " ")})
     values = [study.case_values(int(k)) for k in cases]
     for index, (path, unit) in enumerate(zip(study.paths, study.units)):
-        kind = "grid axis" if index < len(study.grid) else "dispersed"
+        kind = GRID_AXIS if index < len(study.grid) else DISPERSED
         data[variable_name(path)] = ("case", np.array([v[path] for v in values], dtype=float),
-                                     {"units": udunits(unit), "long_name": f"{path} ({kind})", "scenario_path": path})
+                                     {"units": udunits(unit), "long_name": input_long_name(path, kind),
+                                      SCENARIO_PATH: path})
     for name in kept_metrics(study, nominal):
         data[name] = ("case", np.array([r.metrics[name] for r in results], dtype=float),
                       {"units": metric_unit(name), "long_name": name.replace("_", " ")})
@@ -99,7 +107,10 @@ def results_dataset(study: Study, nominal: Nominal, results: Sequence[CaseResult
             data[f"history_{name}"] = (("case", "history_time"), stacked,
                                        {"units": nominal.variables.get(name, "1"),
                                         "long_name": f"{name} on the common time grid"})
-    ds = xr.Dataset(data, coords=coords, attrs=_attrs(study, chunk))
+    attrs = _attrs(study, chunk)
+    if nominal.frame is not None:  # the nominal landing, from which the offsets are measured
+        attrs.update(frame_attributes(nominal.frame.up, nominal.frame.downrange, nominal.frame.radius))
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
     ds["case"].encoding = {}
     return ds
 
