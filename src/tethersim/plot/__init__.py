@@ -5,6 +5,8 @@
   spacecraft's response;
 - :mod:`tethersim.plot.comparison`: several results on common axes;
 - :mod:`tethersim.plot.mission`: a return's ground track, capsule flight and release.
+- :mod:`tethersim.plot.study`: a study's landing footprint with its dispersion ellipses,
+  histograms, scatter matrix, grid map and sensitivity table (:func:`~tethersim.plot.study.plot_study`).
 
 :func:`plot_result` writes the figures of one result as PNG files.
 """

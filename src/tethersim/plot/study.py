@@ -361,6 +361,7 @@ def footprint_figure(ds: xr.Dataset) -> Figure:
     left.plot(longitude, latitude, ".", color="C0", markersize=4, alpha=0.6, label="landings")
     styles = {1.0: ("C1", "-"), 3.0: ("C3", "--")}
     if has_frame:
+        assert right is not None
         lat0, lon0 = float(ds.attrs[FRAME_ATTRIBUTES[0]]), float(ds.attrs[FRAME_ATTRIBUTES[1]])
         reach = max([float(e.semi_axes[0]) + float(np.hypot(*e.centre)) for e in ellipses]
                     + [float(np.max(np.abs(offsets))) if offsets.size else 0.0, 1e3])
