@@ -7,5 +7,7 @@
 - :mod:`tethersim.io.mission_dataset`: a return's capsule flight added to that Dataset;
 - :mod:`tethersim.io.files`: netCDF and CSV files, written atomically, read back; outputs
   checked before a run;
-- :mod:`tethersim.io.interrupts`: Ctrl-C and SIGTERM remembered, so that none is lost.
+- :mod:`tethersim.io.interrupts`: Ctrl-C and SIGTERM remembered, so that none is lost;
+- :mod:`tethersim.io.study`: study files (grids and dispersions of a scenario's fields);
+- :mod:`tethersim.io.study_store`: the layout of a study's Dataset, for the code that reads one.
 """

@@ -86,6 +86,11 @@ _RUN_HEADLINES = ("final_length_m", "max_abs_phi_deg", "final_swing_amplitude_de
                   "control_impulse_n_m_s")
 
 _DOWN, _CROSS = "downrange_from_nominal_m", "crossrange_from_nominal_m"
+_LANDING = ("landing_latitude_deg", "landing_longitude_deg")
+
+
+def _has_landings(ds: xr.Dataset) -> bool:
+    return is_return_study(ds) and all(name in ds for name in _LANDING)
 
 
 class StudyPlotError(ValueError):
@@ -338,8 +343,9 @@ def footprint_figure(ds: xr.Dataset) -> Figure:
     StudyPlotError
         If the study is not of a return, or no case landed.
     """
-    if not is_return_study(ds):
-        raise StudyPlotError("the footprint is drawn for a study of a return only")
+    if not _has_landings(ds):
+        raise StudyPlotError("the footprint is drawn for a study of a return that keeps the landing latitude and "
+                             f"longitude ({', '.join(_LANDING)}) only")
     mask, left_out = _usable(ds)
     latitude = np.asarray(ds["landing_latitude_deg"].values, dtype=float)[mask]
     longitude = np.asarray(ds["landing_longitude_deg"].values, dtype=float)[mask]
@@ -508,7 +514,7 @@ def plot_study(ds: xr.Dataset, out_dir: str | os.PathLike[str]) -> tuple[list[Pa
     Returns
     -------
     paths : list of pathlib.Path
-        ``study_footprint.png`` (a return), ``study_histograms.png``, ``study_scatter.png``,
+        ``study_footprint.png`` (a return keeping its landings), ``study_histograms.png``, ``study_scatter.png``,
         ``study_grid.png`` (a grid of two axes of more than one value) and ``sensitivity.csv``,
         each written atomically.
     table : Sensitivity
@@ -523,7 +529,7 @@ def plot_study(ds: xr.Dataset, out_dir: str | os.PathLike[str]) -> tuple[list[Pa
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     builders = []
-    if is_return_study(ds):
+    if _has_landings(ds):
         builders.append(("study_footprint.png", footprint_figure))
     builders += [("study_histograms.png", histograms_figure), ("study_scatter.png", scatter_figure)]
     if len(_grid_axes(ds)) == 2:
