@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 import synthetic_study
 from tethersim import cli
-from tethersim.io.study_store import FRAME_ATTRIBUTES, frame_attributes, landing_point
+from tethersim.io.study_store import FRAME_ATTRIBUTES, frame_attributes, input_names, landing_point, metric_names
 from tethersim.plot.study import (
     SENSITIVITY_CSV,
     StudyPlotError,
@@ -265,6 +265,23 @@ def gain_study(gain_store: Path) -> xr.Dataset:
     from tethersim.study.store import open_store
 
     return open_store(gain_store)
+
+
+def test_the_inputs_are_in_the_study_s_order_whatever_the_store_s(gain_study: xr.Dataset) -> None:
+    shuffled = gain_study[list(reversed(list(gain_study.data_vars)))]
+    assert input_names(shuffled) == ["tether_linear_density", "tension_c", "tension_a", "tension_b"]
+
+
+def test_the_metrics_are_in_the_study_s_order_whatever_the_store_s(gain_study: xr.Dataset) -> None:
+    shuffled = gain_study[list(reversed(list(gain_study.data_vars)))]
+    assert metric_names(shuffled) == ["final_length_m", "final_swing_amplitude_deg", "max_abs_phi_deg",
+                                      "peak_tension_n"]
+
+
+def test_a_return_with_every_capsule_skipping_out_gives_the_flight_s_message(tmp_path: Path) -> None:
+    ds = synthetic_study.dataset(samples=3, failed={0: "skip_out", 1: "skip_out", 2: "skip_out"})
+    with pytest.raises(StudyPlotError, match="the first message: made up: skipped out"):
+        plot_study(ds, tmp_path)
 
 
 def test_plot_study_writes_the_figures_of_the_gain_sweep(gain_study: xr.Dataset, tmp_path: Path) -> None:

@@ -78,9 +78,29 @@ def input_kind(variable: xr.DataArray) -> str:
     return GRID_AXIS if long_name.endswith(f"({GRID_AXIS})") else DISPERSED
 
 
+def _study_document(ds: xr.Dataset) -> dict[str, Any]:
+    try:
+        return dict(tomllib.loads(str(ds.attrs.get("study_text", ""))))
+    except tomllib.TOMLDecodeError:
+        return {}
+
+
+def _in_order(names: list[str], keys: list[str], key_of: Mapping[str, str]) -> list[str]:
+    """``names`` in the order of their key in ``keys`` (those without one after them, by name)."""
+    rank = {key: index for index, key in enumerate(keys)}
+    return sorted(names, key=lambda name: (rank.get(key_of[name], len(rank)), name))
+
+
 def input_names(ds: xr.Dataset) -> list[str]:
-    """The input variables (the varied fields), in the Dataset's order."""
-    return [str(name) for name, v in ds.data_vars.items() if v.dims == ("case",) and SCENARIO_PATH in v.attrs]
+    """The input variables (the varied fields): the grid's axes, then the dispersions, in the study's order.
+
+    (A zarr store does not keep the order of its variables: the study file's text gives it.)
+    """
+    names = [str(name) for name, v in ds.data_vars.items() if v.dims == ("case",) and SCENARIO_PATH in v.attrs]
+    document = _study_document(ds)
+    paths = [str(table.get("path", "")) for kind in ("grid", "dispersion") for table in document.get(kind, [])
+             if isinstance(table, dict)]
+    return _in_order(names, paths, {name: str(ds[name].attrs[SCENARIO_PATH]) for name in names})
 
 
 def grid_input_names(ds: xr.Dataset) -> list[str]:
@@ -89,10 +109,13 @@ def grid_input_names(ds: xr.Dataset) -> list[str]:
 
 
 def metric_names(ds: xr.Dataset) -> list[str]:
-    """The metric variables: every other numeric variable along ``case`` alone."""
+    """The metric variables (every other numeric variable along ``case`` alone): in the order the
+    study file names them, else by name."""
     skip = set(INDEX_VARIABLES) | set(TEXT_VARIABLES) | set(input_names(ds))
-    return [str(name) for name, v in ds.data_vars.items()
-            if v.dims == ("case",) and str(name) not in skip and v.dtype.kind == "f"]
+    names = [str(name) for name, v in ds.data_vars.items()
+             if v.dims == ("case",) and str(name) not in skip and v.dtype.kind == "f"]
+    named = _study_document(ds).get("study", {}).get("metrics") or []
+    return _in_order(names, [str(name) for name in named], {name: name for name in names})
 
 
 def is_return_study(ds: xr.Dataset) -> bool:

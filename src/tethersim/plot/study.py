@@ -52,6 +52,7 @@ from matplotlib.figure import Figure
 from tethersim.io.files import atomic_output
 from tethersim.io.study_store import (
     FRAME_ATTRIBUTES,
+    case_outcomes,
     grid_input_names,
     input_names,
     is_return_study,
@@ -233,7 +234,12 @@ def _usable(ds: xr.Dataset) -> tuple[np.ndarray, dict[str, int]]:
     mask, left_out = usable_cases(ds)
     if not mask.any():
         counts = ", ".join(f"{n} {what}" for what, n in left_out.items())
-        failed = [str(m) for s, m in zip(ds["status"].values, ds["status_message"].values) if str(s) and str(m)]
+        mission = ds["mission_status"].values if "mission_status" in ds else [""] * ds.sizes["case"]
+        mission_message = ds["mission_status_message"].values if "mission_status_message" in ds else mission
+        failed = [str(flight_message) if str(flight) and str(flight) == str(outcome) else str(message)
+                  for outcome, message, flight, flight_message in zip(case_outcomes(ds), ds["status_message"].values,
+                                                                      mission, mission_message)
+                  if outcome != "not run" and str(message)]
         first = f"; the first message: {failed[0]}" if failed else ""
         raise StudyPlotError(f"study {ds.attrs.get('study_name', '')!r}: none of its {ds.sizes['case']} cases ended as "
                              f"intended ({counts}): there is nothing to draw{first}")
