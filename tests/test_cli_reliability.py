@@ -359,10 +359,18 @@ def start(args: list[str], cwd: Path) -> subprocess.Popen:
     return process
 
 
+def _size(entry: Path) -> int:
+    """The size of ``entry`` [bytes], 0 when it is gone (renamed into place since it was listed)."""
+    try:
+        return entry.stat().st_size
+    except FileNotFoundError:
+        return 0
+
+
 def wait_for_temporary(folder: Path, process: subprocess.Popen) -> None:
     """Wait until an output is being written (a temporary file with bytes in it)."""
     deadline = time.monotonic() + 600.0
-    while not any(entry.stat().st_size > 0 for entry in folder.iterdir() if TEMPORARY.fullmatch(entry.name)):
+    while not any(_size(entry) > 0 for entry in folder.iterdir() if TEMPORARY.fullmatch(entry.name)):
         assert process.poll() is None and time.monotonic() < deadline, "the run ended before writing"
         time.sleep(0.001)
 
