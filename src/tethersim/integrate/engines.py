@@ -104,12 +104,77 @@ class _Compiled:
         self.__post_init__()
 
 
+def cached_compiled(key: str, compile: Callable[[], _Compiled]) -> _Compiled:
+    """The compiled integrator of ``key`` from the checked disk cache, else ``compile()`` stored there."""
+    disk = DiskCache.open()  # checks the folder and the environment (CacheError)
+    name = f"heyoka-{_source_fingerprint()}-{key}.pickle"
+    if disk is not None:
+        loaded = disk.load(name)
+        if isinstance(loaded, _Compiled):
+            return loaded
+    compiled = compile()
+    if disk is not None:
+        disk.store(name, compiled, current=f"heyoka-{_source_fingerprint()}-")
+    return compiled
+
+
 def _raw_layout(system: PhaseSystem) -> Layout:
     """The runtime parameters the compiled integrator is given (before the constants derived
     from them): the system's, the scale of each integrated variable, the time scale."""
     scales = Layout(system.variables.names, system.variables.units)
     time_unit = "1" if system.form == "dimensionless" else "s"
     return Layout.concatenate({"system": system.parameters, "scale": scales, "time_scale": Layout(("t",), (time_unit,))})
+
+
+@dataclass
+class ScaledSystem:
+    """The heyoka expressions of a phase system in scaled variables (what an integrator is made of).
+
+    Attributes
+    ----------
+    equations : list
+        ``(z_i, dz_i/dtau)`` of each scaled variable ``z_i = y_i / scale_i`` in ``tau = t / time_scale``.
+    events : list
+        ``(g, direction)`` of each event of :meth:`PhaseSystem.events`, in that order.
+    n_raw : int
+        Runtime parameters given by the caller (:func:`_raw_layout`).
+    n_pars : int
+        All runtime parameters: the raw ones, then the constants computed from them.
+    program : str
+        The Python program of those constants (:func:`constants_function`).
+    event_names : tuple of str
+    """
+
+    equations: list
+    events: list
+    n_raw: int
+    n_pars: int
+    program: str
+    event_names: tuple[str, ...]
+
+
+def scaled_system(hy: Any, system: PhaseSystem, n_pars: int) -> ScaledSystem:
+    """The scaled equations and events of a phase system (for a scalar or a batch integrator)."""
+    raw = _raw_layout(system)
+    if len(raw.part("system")) != n_pars:
+        raise ValueError(f"{n_pars} runtime parameters for a system of {len(raw.part('system'))}")
+    n_raw = len(raw)
+    constants = Constants(hy, n_raw)
+    z = list(hy.make_vars(*[f"z{i}" for i in range(system.n_state)]))
+    pars = [constants.parameter(raw.index(f"system.{name}")) for name in system.parameters.names]
+    scales = [constants.parameter(raw.index(f"scale.{name}")) for name in system.variables.names]
+    time_scale = constants.parameter(raw.index("time_scale.t"))
+    y = [constants.scaled(s, zi) for s, zi in zip(scales, z)]
+    t = constants.scaled(time_scale, hy.time)
+    ns = constants.namespace
+    rhs = system.right_hand_side(ns, t, y, pars)
+    scaled_rhs = [constants.expression(time_scale / s * f) for f, s in zip(rhs, scales)]
+    directions = {"any": hy.event_direction.any, "increasing": hy.event_direction.positive,
+                  "decreasing": hy.event_direction.negative}
+    specs = system.events()
+    events = [(constants.expression(spec.function(ns, t, y, pars)), directions[spec.direction]) for spec in specs]
+    return ScaledSystem(list(zip(z, scaled_rhs)), events, n_raw, n_raw + constants.n_hoisted, constants.program(),
+                        tuple(spec.name for spec in specs))
 
 
 class HeyokaEngine:
@@ -173,19 +238,8 @@ class HeyokaEngine:
     def _compiled(self, system: PhaseSystem, n_pars: int) -> _Compiled:
         key = self._key(system, n_pars)
         compiled = self._memory.get(key)
-        if compiled is not None:
-            return compiled
-        disk = DiskCache.open()  # checks the folder and the environment (CacheError)
-        name = f"heyoka-{_source_fingerprint()}-{key}.pickle"
-        if disk is not None:
-            loaded = disk.load(name)
-            if isinstance(loaded, _Compiled):
-                compiled = loaded
         if compiled is None:
-            compiled = self._compile(system, n_pars)
-            if disk is not None:
-                disk.store(name, compiled, current=f"heyoka-{_source_fingerprint()}-")
-        self._memory[key] = compiled
+            compiled = self._memory[key] = cached_compiled(key, lambda: self._compile(system, n_pars))
         return compiled
 
     def _compile(self, system: PhaseSystem, n_pars: int) -> _Compiled:
@@ -193,28 +247,11 @@ class HeyokaEngine:
         scale, then the constants derived from them."""
         import heyoka as hy
 
-        raw = _raw_layout(system)
-        if len(raw.part("system")) != n_pars:
-            raise ValueError(f"{n_pars} runtime parameters for a system of {len(raw.part('system'))}")
-        n_raw = len(raw)
-        constants = Constants(hy, n_raw)
-        z = list(hy.make_vars(*[f"z{i}" for i in range(system.n_state)]))
-        pars = [constants.parameter(raw.index(f"system.{name}")) for name in system.parameters.names]
-        scales = [constants.parameter(raw.index(f"scale.{name}")) for name in system.variables.names]
-        time_scale = constants.parameter(raw.index("time_scale.t"))
-        y = [constants.scaled(s, zi) for s, zi in zip(scales, z)]
-        t = constants.scaled(time_scale, hy.time)
-        ns = constants.namespace
-        rhs = system.right_hand_side(ns, t, y, pars)
-        scaled_rhs = [constants.expression(time_scale / s * f) for f, s in zip(rhs, scales)]
-        directions = {"any": hy.event_direction.any, "increasing": hy.event_direction.positive,
-                      "decreasing": hy.event_direction.negative}
-        specs = system.events()
-        events = [hy.t_event(constants.expression(spec.function(ns, t, y, pars)), direction=directions[spec.direction])
-                  for spec in specs]
-        ta = hy.taylor_adaptive(list(zip(z, scaled_rhs)), [0.0] * system.n_state,
-                                pars=[1.0] * (n_raw + constants.n_hoisted), t_events=events, tol=self.tolerance)
-        return _Compiled(ta, constants.program(), n_raw, tuple(spec.name for spec in specs))
+        scaled = scaled_system(hy, system, n_pars)
+        events = [hy.t_event(function, direction=direction) for function, direction in scaled.events]
+        ta = hy.taylor_adaptive(scaled.equations, [0.0] * system.n_state, pars=[1.0] * scaled.n_pars,
+                                t_events=events, tol=self.tolerance)
+        return _Compiled(ta, scaled.program, scaled.n_raw, scaled.event_names)
 
     def propagate(self, system: PhaseSystem, pars: Sequence[float], y0: ArrayLike, t0: float,
                   grid: np.ndarray, armed: dict[str, str], resume: bool = False,

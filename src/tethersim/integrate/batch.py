@@ -1,0 +1,440 @@
+"""Many runs of one phase structure at once: heyoka's batch mode, one SIMD lane per run.
+
+Problems that go through the same phase systems (same formulation and form, the same law,
+deployer and attitude-control kinds, the same phase ends, the same tolerance) share one
+compiled integrator per phase system; only the runtime parameters (the model, the laws'
+values, the scales) and the initial states differ, and a batch integrator takes those per
+lane (:func:`batch_signature` says which problems can share, :func:`run_batch` runs them).
+
+Each lane is run by the scalar driver's own logic (:class:`tethersim.integrate.run._Driver`:
+the starting modes, :meth:`~tethersim.integrate.run._Driver.act` for every event, the phase
+switches, the trajectory), only the propagation is the batch's: the driver of a lane asks for
+a propagation, the lanes' requests are propagated together, and each lane's driver gets the
+segment its scalar run would have got (:class:`~tethersim.integrate.engines.SegmentResult`).
+The events are those of the compiled system (:meth:`PhaseSystem.events`, as for the scalar
+engine), so an event added there is located per lane here too.
+
+heyoka stops a whole batch when a terminal event triggers in one of its lanes (the lane at
+the event, the others at the end of their step): the other lanes are then *paused*, not
+stopped, and go on in the next propagation from where they are, with their cooldowns and
+their step sequence unchanged; a lane that has finished (its end, or a terminal status) stays
+in place (its target time is its own time: no step). A propagation goes to each lane's last
+output time (``propagate_until`` with per-lane times) with continuous output, which gives the
+samples on each lane's own grid. Each lane takes its own Taylor steps, as the scalar run of
+its problem does; the lanes agree with the scalar runs to the integrator's tolerance, not to
+the bit (the samples come from the continuous output, the scalar run's from
+``propagate_grid``).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import time
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from tethersim.integrate.cache import host_identity
+from tethersim.integrate.engines import (
+    SegmentResult,
+    _Compiled,
+    _outcome_name,
+    _source_fingerprint,
+    cached_compiled,
+    scaled_system,
+)
+from tethersim.integrate.nominal import resolve_nominal_programmes
+from tethersim.integrate.problem import Event, Problem, RunStatus, Trajectory
+from tethersim.integrate.run import _append, _Configuration, _Driver, _tether_state
+from tethersim.integrate.system import PhaseSystem
+
+__all__ = ["batch_signature", "batch_size", "run_batch"]
+
+
+@functools.cache
+def batch_size() -> int:
+    """Lanes of a batch: heyoka's recommended SIMD width for this CPU (at least 1)."""
+    import heyoka as hy
+
+    return max(1, int(hy.recommended_simd_size()))
+
+
+def batch_signature(problem: Problem) -> tuple | None:
+    """What problems must share to run in one batch, or ``None`` if this one cannot.
+
+    The compiled tolerance and, for each phase, its phase system (formulation, form, law type,
+    ends, deployer, attitude control). ``None`` for the scipy engine, a law that is not
+    compiled (a Python callable) and a nominal programme (resolved by a run of its own).
+    """
+    if problem.solver.engine != "heyoka":
+        return None
+    phases = problem.phase_list()
+    if any(not phase.law.compiled or phase.law.kind == "nominal_programme" for phase in phases):
+        return None
+    driver = _Driver(problem, None)
+    systems = tuple(driver.system(phase) for phase in phases)
+    return (problem.solver.tolerance, tuple(system.signature() for system in systems),
+            tuple((system.formulation, system.form) for system in systems))
+
+
+@dataclass
+class _Request:
+    """A lane's driver asks for a propagation (what :meth:`HeyokaEngine.propagate` is given)."""
+
+    system: PhaseSystem
+    pars: list[float]
+    y: np.ndarray  # integration units
+    t: float  # integration units
+    grid: np.ndarray  # the output times after t, integration units
+    resume: bool
+    max_steps: int  # 0: none
+
+
+def _lane(driver: _Driver) -> Generator[_Request, SegmentResult, Trajectory]:
+    """The scalar driver's run (:meth:`_Driver.run`), with its propagations asked of the caller.
+
+    The same steps as the scalar run, in the same order, for a problem on the heyoka engine
+    (:func:`batch_signature`): a request is sent where the run calls the engine, and the
+    segment received is handled as the run handles the engine's.
+    """
+    self = driver
+    problem, scaling = self.problem, self.scaling
+    grid_si = np.arange(1, int(math.floor(problem.duration / problem.output_step + 1e-9)) + 1) * problem.output_step
+    if grid_si.size == 0 or grid_si[-1] < problem.duration * (1 - 1e-12):
+        grid_si = np.append(grid_si, problem.duration)
+    grid = grid_si / scaling.time if scaling.time != 1.0 else grid_si
+
+    phase_index = 0
+    phase = self.phases[0]
+    system = self.system(phase)
+    y = np.asarray(system.initial_vector(self.orbit_state, _tether_state(problem), scaling), dtype=float)
+    t = 0.0
+    phase_start = 0.0
+    self.start_attitude_mode(y)
+    pars = self.parameters(system, phase, phase_start)
+    modes = replace(self.modes)
+    status = self.start_tension_mode(system, phase, t, y, pars)
+    if self.modes != modes:
+        pars = self.parameters(system, phase, phase_start)
+    self.configurations.append(_Configuration(system, pars, phase, phase_index, replace(self.modes)))
+    times, states, config_runs = [np.array([0.0])], [y[None, :]], [[0, 1]]
+    engine_names: set[str] = set()
+    n_steps = 0
+    heyoka_steps, limit = 0, problem.solver.max_steps
+    start_wall = time.perf_counter()
+    resume = False
+    while status is RunStatus.COMPLETED:
+        first = int(np.searchsorted(grid, t * (1 + 1e-15) + 1e-300, side="right"))
+        remaining = grid[first:]
+        if remaining.size == 0:
+            break
+        engine = self.engine(phase)
+        if limit and heyoka_steps >= limit:
+            status = RunStatus.STEP_LIMIT
+            self.events.append(Event(t * scaling.time, "step_limit", status.value))
+            break
+        engine_names.add(engine.name)
+        config = len(self.configurations) - 1
+        result = yield _Request(system, pars, y, t, remaining, resume, limit - heyoka_steps if limit else 0)
+        heyoka_steps += result.n_steps
+        resume = True
+        n_steps += result.n_steps
+        _append(times, states, config_runs, result.times, result.states, config)
+        t, y = result.stop_time, result.stop_state
+        if result.stop == "end":
+            break
+        if result.stop in ("non_finite", "step_limit", "failed"):
+            status = {"non_finite": RunStatus.NON_FINITE, "step_limit": RunStatus.STEP_LIMIT,
+                      "failed": RunStatus.FAILED}[result.stop]
+            self.events.append(Event(t * scaling.time, result.stop, status.value))
+            break
+        t_si = t * scaling.time
+        if result.stop.startswith("end_"):
+            knot = result.stop == "end_0" and phase_index + 1 < len(self.phases) \
+                and self.phases[phase_index + 1].internal
+            following = phase_index + 1
+            skipped = remaining[result.times.size:result.times.size + 1]
+            if not knot or np.any(skipped <= t * (1 + 1e-15) + 1e-300):
+                _append(times, states, config_runs, np.array([t]), y[None, :], config)
+            if not knot:
+                end = phase.ends[int(result.stop[4:])]
+                released = end is problem.release
+                kind = "release" if released else "target_length" if end.quantity == "length" else "phase_end"
+                label = f" of {phase.name}" if phase.name else ""
+                self.events.append(Event(t_si, kind, f"end{label}: {end.describe()}"))
+                while following < len(self.phases) and self.phases[following].internal:
+                    following += 1
+                if following == len(self.phases):
+                    status = RunStatus.TARGET_REACHED if end.quantity == "length" else RunStatus.PHASES_COMPLETE
+                    status = RunStatus.RELEASED if released else status
+                    break
+            phase_index = following
+            phase = self.phases[phase_index]
+            system = self.system(phase)
+            phase_start = phase_start if knot else t
+            resume = False
+            if not knot:
+                self.events.append(Event(t_si, "law_switch", f"phase {phase.name or self.parents[phase_index]} "
+                                         f"starts: law {phase.law.name!r}"))
+            pars = self.parameters(system, phase, phase_start * scaling.time)
+            recorded, tension_mode = len(self.events), self.modes.tension
+            status = self.start_tension_mode(system, phase, t, y, pars)
+            if knot and self.modes.tension == tension_mode:
+                del self.events[recorded:]
+        else:
+            acted, end_status = self.act(result.stop, t_si, system, phase, t, y, pars)
+            if not acted:
+                continue
+            _append(times, states, config_runs, np.array([t]), y[None, :], config)
+            if end_status is not None:
+                status = end_status
+                break
+        pars = self.parameters(system, phase, phase_start * scaling.time)
+        self.configurations.append(_Configuration(system, pars, phase, phase_index, replace(self.modes)))
+    wall = time.perf_counter() - start_wall
+    if status is RunStatus.COMPLETED:
+        self.events.append(Event(float(grid_si[-1]), "end", "reached the end time"))
+    return self.trajectory(times, states, config_runs, status,
+                           "+".join(sorted(engine_names)) or problem.solver.engine, wall, n_steps)
+
+
+@dataclass
+class _Pending:
+    """A lane's request being propagated, and the samples of it gathered so far."""
+
+    request: _Request
+    scales: np.ndarray
+    time_scale: float
+    loaded: bool = False
+    next: int = 0  # the first output time of the request not yet reached
+    times: list = field(default_factory=list)
+    states: list = field(default_factory=list)
+    n_steps: int = 0
+
+
+class _BatchIntegrators:
+    """The compiled batch integrators of the phase systems of one batch (from the memory or disk cache)."""
+
+    _memory: dict[str, _Compiled] = {}
+
+    def __init__(self, tolerance: float, size: int) -> None:
+        self.tolerance, self.size = tolerance, size
+        self.used: dict[int, _Compiled] = {}  # by id of the system, for this batch
+        self.slots: dict[int, set[int]] = {}  # lanes whose state a system's integrator holds
+        self.twins: dict[int, dict[int, int]] = {}  # lanes not propagated -> the lane they copy
+
+    def key(self, system: PhaseSystem, n_pars: int) -> str:
+        text = "|".join([_source_fingerprint(), host_identity(), "batch", str(self.size), system.formulation,
+                         system.form, repr(system.signature()), str(n_pars), repr(self.tolerance)])
+        return "batch-" + hashlib.sha256(text.encode()).hexdigest()[:24]
+
+    def integrator(self, system: PhaseSystem, n_pars: int, start: _Pending) -> _Compiled:
+        """The batch integrator of ``system`` for this batch: every lane set to ``start``'s state
+        and parameters at first (a lane not used yet stays there, finite, and takes no step)."""
+        compiled = self.used.get(id(system))
+        if compiled is not None:
+            return compiled
+        key = self.key(system, n_pars)
+        compiled = self._memory.get(key)
+        if compiled is None:
+            compiled = self._memory[key] = cached_compiled(key, lambda: self._compile(system, n_pars))
+        ta = compiled.integrator
+        raw = [*start.request.pars, *start.scales, start.time_scale]
+        values = np.array(raw + compiled.constants(raw))
+        compiled.pars[:] = values[:, None]
+        ta.state[:] = (start.request.y / start.scales)[:, None]
+        ta.set_time(np.full(self.size, start.request.t / start.time_scale))
+        ta.reset_cooldowns()
+        self.used[id(system)] = compiled
+        self.slots[id(system)] = set()
+        return compiled
+
+    def _compile(self, system: PhaseSystem, n_pars: int) -> _Compiled:
+        import heyoka as hy
+
+        scaled = scaled_system(hy, system, n_pars)
+        events = [hy.t_event_batch(function, direction=direction) for function, direction in scaled.events]
+        ta = hy.taylor_adaptive_batch(scaled.equations, np.zeros((system.n_state, self.size)),
+                                      pars=np.ones((scaled.n_pars, self.size)), t_events=events, tol=self.tolerance)
+        return _Compiled(ta, scaled.program, scaled.n_raw, scaled.event_names)
+
+
+def _propagate(integrators: _BatchIntegrators, system: PhaseSystem, pending: dict[int, _Pending]) -> dict[int, SegmentResult]:
+    """One propagation of the lanes ``pending`` (all in ``system``): the segments of those that stopped.
+
+    ``propagate_grid`` over each lane's own output times, the current time first (heyoka's
+    rule). A lane with fewer output times left than another goes on past its last one (its
+    grid continued at its output spacing: the grid is one array); its samples there are
+    dropped. A lane of the integrator that is not in this propagation (finished, or in another
+    phase system) is set to the state, time and parameters of a lane that is (its *twin*:
+    the same arithmetic, so it stops when its source stops and never on its own, once in step);
+    it is loaded afresh when it comes back.
+    """
+    first = next(iter(pending.values()))
+    compiled = integrators.integrator(system, len(first.request.pars), first)
+    ta = compiled.integrator
+    slots = integrators.slots[id(system)]
+    twins = integrators.twins.setdefault(id(system), {})
+    for lane, p in pending.items():
+        if not p.loaded:
+            request, T = p.request, p.time_scale
+            raw = [*request.pars, *p.scales, T]
+            compiled.pars[:, lane] = raw + compiled.constants(raw)
+            if not request.resume or lane not in slots:
+                hi, lo = (np.array(part, dtype=float) for part in ta.dtime)
+                hi[lane], lo[lane] = request.t / T, 0.0
+                ta.set_dtime(hi, lo)
+                ta.state[:, lane] = np.asarray(request.y, dtype=float) / p.scales
+                ta.reset_cooldowns(lane)
+                slots.add(lane)
+            p.loaded = True
+        twins.pop(lane, None)
+    active = list(pending)
+    others = [lane for lane in range(integrators.size) if lane not in pending]
+    if others:
+        hi, lo = (np.array(part, dtype=float) for part in ta.dtime)
+        state = ta.state
+        for lane in others:
+            source = twins.get(lane)
+            in_step = source in pending and hi[lane] == hi[source] and lo[lane] == lo[source] \
+                and np.array_equal(state[:, lane], state[:, source])
+            if not in_step:
+                source = twins[lane] = active[0]
+                hi[lane], lo[lane] = hi[source], lo[source]
+                state[:, lane] = state[:, source]
+                ta.reset_cooldowns(lane)
+            compiled.pars[:, lane] = compiled.pars[:, source]
+            slots.discard(lane)
+        ta.set_dtime(hi, lo)
+    # The scaled output times of each lane, from its time now; the rows beyond a lane's own
+    # times continue its grid.
+    now = np.array(ta.time, dtype=float)
+    wanted = {lane: p.request.grid[p.next:] / p.time_scale for lane, p in pending.items()}
+    rows = max(times.size for times in wanted.values())
+    grid = np.empty((rows + 1, integrators.size))
+    grid[0] = now
+    for lane, times in wanted.items():
+        grid[1:times.size + 1, lane] = times
+        if times.size < rows:
+            spacing = times[-1] - times[-2] if times.size > 1 else times[-1] - now[lane]
+            grid[times.size + 1:, lane] = times[-1] + spacing * np.arange(1, rows - times.size + 1)
+    for lane in others:
+        grid[:, lane] = grid[:, twins[lane]]
+    budgets = [p.request.max_steps - p.n_steps for p in pending.values() if p.request.max_steps]
+    _, out = ta.propagate_grid(grid, max_steps=max(1, min(budgets)) if budgets else 0)
+    reached = np.array(ta.time, dtype=float)
+    outcomes = ta.propagate_res
+    stopped: dict[int, SegmentResult] = {}
+    success, step_limit = _outcome_codes()
+    for lane, p in pending.items():
+        times = wanted[lane]
+        outcome, n_steps = int(outcomes[lane][0]), int(outcomes[lane][3])
+        p.n_steps += n_steps
+        # The output times reached: those not after the lane's time (heyoka fills the others with NaN).
+        n = int(np.searchsorted(times, reached[lane], side="right"))
+        if n:
+            p.times.append(p.request.grid[p.next:p.next + n])
+            p.states.append(out[1:n + 1, :, lane] * p.scales)
+            p.next += n
+        done = n == times.size  # every output time of the request is reached
+        state = np.array(ta.state[:, lane], dtype=float) * p.scales
+        if done and (outcome == success or outcome == step_limit or reached[lane] > times[-1]):
+            stop = "end"  # past the last output time (the grid went on for another lane)
+        elif outcome == success or (outcome == step_limit and p.n_steps < p.request.max_steps):
+            if np.all(np.isfinite(state)):
+                continue  # paused: another lane stopped the batch (or its step budget is not spent)
+            stop = "non_finite"
+        else:
+            stop = _outcome_name(outcome, compiled.event_names)
+        stop_time = float(reached[lane]) * p.time_scale
+        if stop == "end":
+            stop_time, state = float(p.request.grid[-1]), p.states[-1][-1].copy()
+        sample_times = np.concatenate(p.times) if p.times else np.zeros(0)
+        sample_states = np.concatenate(p.states) if p.states else np.zeros((0, state.size))
+        stopped[lane] = SegmentResult(np.asarray(sample_times, dtype=float), sample_states, stop,
+                                      stop_time, state, p.n_steps)
+    return stopped
+
+
+@functools.cache
+def _outcome_codes() -> tuple[int, int]:
+    """heyoka's outcomes ``success`` (a lane stopped by another's event) and ``step_limit``."""
+    import heyoka as hy
+
+    return int(hy.taylor_outcome.success), int(hy.taylor_outcome.step_limit)
+
+
+def _run_lanes(problems: Sequence[Problem], size: int) -> list[Trajectory]:
+    """One batch: ``problems`` (at most ``size``) on the lanes of one set of batch integrators."""
+    drivers = [_Driver(problem, None) for problem in problems]
+    integrators = _BatchIntegrators(problems[0].solver.tolerance, size)
+    results: list[Trajectory | None] = [None] * len(problems)
+    lanes = [_lane(driver) for driver in drivers]
+    pending: dict[int, _Pending] = {}
+
+    def ask(lane: int, result: SegmentResult | None) -> None:
+        try:
+            request = next(lanes[lane]) if result is None else lanes[lane].send(result)
+        except StopIteration as done:
+            results[lane] = done.value
+            pending.pop(lane, None)
+            return
+        driver = drivers[lane]
+        pending[lane] = _Pending(request, driver.scales, driver.time_scale)
+
+    for lane in range(len(problems)):
+        ask(lane, None)
+    while pending:
+        by_system: dict[int, dict[int, _Pending]] = {}
+        systems: dict[int, PhaseSystem] = {}
+        for lane, p in pending.items():
+            by_system.setdefault(id(p.request.system), {})[lane] = p
+            systems[id(p.request.system)] = p.request.system
+        for key, group in by_system.items():
+            for lane, result in _propagate(integrators, systems[key], group).items():
+                ask(lane, result)
+    assert all(result is not None for result in results)
+    return [result for result in results if result is not None]
+
+
+def run_batch(problems: Sequence[Problem], size: int | None = None) -> list[Trajectory]:
+    """Integrate problems that share their phase systems in heyoka's batch mode.
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+        Problems of one :func:`batch_signature` (nominal programmes resolved first).
+    size : int, optional
+        Lanes of a batch (default :func:`batch_size`). The problems run ``size`` at a time; a
+        last batch of fewer fills its lanes with copies of its last problem, whose results are
+        dropped.
+
+    Returns
+    -------
+    list of Trajectory
+        One per problem, in order: as :func:`tethersim.integrate.run` of that problem, to the
+        integrator's tolerance.
+
+    Raises
+    ------
+    ValueError
+        If a problem cannot run in a batch or the problems do not share a signature.
+    """
+    resolved = [resolve_nominal_programmes(problem, lambda nominal: _Driver(nominal, None).run())
+                for problem in problems]
+    signatures = {batch_signature(problem) for problem in resolved}
+    if None in signatures:
+        raise ValueError("a problem cannot run in a batch (scipy engine or a Python law): run it alone")
+    if len(signatures) > 1:
+        raise ValueError(f"problems of {len(signatures)} phase structures: a batch shares one")
+    lanes = size or batch_size()
+    out: list[Trajectory] = []
+    for start in range(0, len(resolved), lanes):
+        chunk = list(resolved[start:start + lanes])
+        filled = chunk + [chunk[-1]] * (lanes - len(chunk))
+        out.extend(_run_lanes(filled, lanes)[:len(chunk)])
+    return out
