@@ -34,15 +34,16 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeGuard
+from typing import Any, TypeGuard
 
 import numpy as np
 import xarray as xr
 
 from tethersim.control.tension import CallableTension, TensionLaw
 from tethersim.integrate import run
+from tethersim.integrate.batch import batch_signature, run_batch
 from tethersim.integrate.outputs import compiled_outputs
-from tethersim.integrate.problem import EngineName, Problem
+from tethersim.integrate.problem import EngineName, Problem, Trajectory
 from tethersim.io.dataset import to_dataset
 from tethersim.io.mission_dataset import add_return
 from tethersim.io.scenario import Scenario
@@ -53,7 +54,7 @@ from tethersim.model.microacceleration import MICROACCELERATION_METADATA
 from tethersim.report.spectra import micro_acceleration_spectra
 from tethersim.report.summaries import mission_summary, summary, summary_of
 
-__all__ = ["ENGINES", "FALLBACK_ENGINE", "as_scenario", "simulate"]
+__all__ = ["ENGINES", "FALLBACK_ENGINE", "as_scenario", "batch_key", "simulate", "simulate_batch"]
 
 #: Engine that runs laws the compiled engine cannot (Python callables).
 FALLBACK_ENGINE: EngineName = "scipy"
@@ -250,12 +251,63 @@ def simulate(
         ds.attrs["summary"] = json.dumps(summary(ds))
         return ds
     # The summary of the arrays at hand: the values of the Dataset's variables, not read back.
-    at_hand = {"time": np.asarray(trajectory.time, dtype=float),
-               "time_orbits": ds.variables["time_orbits"].values, "tension": np.asarray(trajectory.tension, dtype=float),
-               "control_impulse": np.asarray(trajectory.control_impulse, dtype=float), **derived}
-    at_hand.update((name, trajectory.state[:, i]) for i, name in enumerate(trajectory.STATE_NAMES))
+    at_hand = _arrays(trajectory, ds.variables["time_orbits"].values, derived)
     if on_frequency is not None:
         at_hand["frequency"] = on_frequency[0]
         at_hand.update((name, values) for name, (values, _, _) in on_frequency[1].items())
     ds.attrs["summary"] = json.dumps(summary_of(at_hand, ds.attrs))
     return ds
+
+
+def _arrays(trajectory: Trajectory, time_orbits: np.ndarray, derived: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The arrays of a result on its time axis that the summary reads, by their Dataset names."""
+    at_hand = {"time": np.asarray(trajectory.time, dtype=float),
+               "time_orbits": time_orbits, "tension": np.asarray(trajectory.tension, dtype=float),
+               "control_impulse": np.asarray(trajectory.control_impulse, dtype=float), **derived}
+    at_hand.update((name, trajectory.state[:, i]) for i, name in enumerate(trajectory.STATE_NAMES))
+    return at_hand
+
+
+def batch_key(scenario: Scenario) -> tuple | None:
+    """What scenarios must share to run together in :func:`simulate_batch` (None: run it with
+    :func:`simulate`): a deployment on the heyoka engine with compiled laws, its phase systems
+    and tolerance (:func:`tethersim.integrate.batch.batch_signature`). A return is run alone."""
+    if scenario.release is not None:
+        return None
+    return batch_signature(scenario.to_problem())
+
+
+def simulate_batch(scenarios: Sequence[Scenario]) -> list[tuple[dict[str, Any], dict[str, np.ndarray]]]:
+    """Run scenarios of one :func:`batch_key` together in heyoka's batch mode, without Datasets.
+
+    Returns
+    -------
+    list of (dict, dict)
+        For each scenario, in order: its run summary (the ``summary`` attribute that
+        :func:`simulate` writes, from the same :func:`~tethersim.report.summaries.summary_of`;
+        equal to it to the integrator's tolerance) and the arrays on its time axis the summary
+        was computed from (``time``, ``time_orbits``, the state, ``tension``,
+        ``control_impulse`` and the derived outputs, by their Dataset names).
+
+    Raises
+    ------
+    ValueError
+        If the scenarios cannot share a batch (:func:`tethersim.integrate.batch.run_batch`).
+    """
+    if any(scenario.release is not None for scenario in scenarios):
+        raise ValueError("a return cannot run in a batch: run it with simulate")
+    out = []
+    for scenario, trajectory in zip(scenarios, run_batch([scenario.to_problem() for scenario in scenarios])):
+        problem = scenario.to_problem()
+        derived = compiled_outputs(problem.formulation, problem.orbit.kind)(
+            trajectory.state, trajectory.tension, trajectory.control_torque, problem.params,
+            scenario.accelerometer_point())
+        period = problem.orbital_period()
+        arrays = _arrays(trajectory, np.asarray(trajectory.time, dtype=float) / period, derived)
+        # The attributes the summary reads, as :func:`tethersim.io.dataset.to_dataset` writes them.
+        attrs = {"scenario_name": scenario.name, "orbital_period_s": period, "wall_time_s": float(trajectory.wall_time),
+                 "status": trajectory.status.code, "status_message": trajectory.status.value,
+                 "events": json.dumps([{"time": float(e.time), "kind": e.kind, "detail": e.detail}
+                                       for e in trajectory.events])}
+        out.append((summary_of(arrays, attrs), arrays))
+    return out

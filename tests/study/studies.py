@@ -12,15 +12,17 @@ DEMO = ROOT / "examples" / "demo.toml"
 YES2_RETURN = ROOT / "examples" / "yes2_return.toml"
 
 
-def gains(cases_b: int = 2, samples: int = 2) -> str:
-    """A grid over the rate gain b times draws of the ejection speed (``cases_b * samples`` cases)."""
+def gains(cases_b: int = 2, samples: int = 2, batch: bool | None = None) -> str:
+    """A grid over the rate gain b times draws of the ejection speed (``cases_b * samples`` cases);
+    ``batch`` is written as the study's option when given."""
     values = ", ".join(repr(2.0 + 0.5 * i) for i in range(cases_b))
+    option = "" if batch is None else f"batch = {str(batch).lower()}\n"
     return f"""scenario = "{DEMO}"
 [study]
 name = "gains"
 seed = 7
 samples = {samples}
-histories = ["l", "phi"]
+{option}histories = ["l", "phi"]
 history_step = "10 min"
 [[grid]]
 path = "tension.b"

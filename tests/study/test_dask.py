@@ -81,8 +81,8 @@ def test_a_scheduler_and_a_worker_started_apart_give_the_serial_results(study_fi
 
 def test_the_cases_run_on_the_cluster_worker(study_file: Path, cluster: Path) -> None:
     before = _executed(cluster)
-    sweep(study_file, scheduler=str(cluster))
-    assert _executed(cluster) - before == 4
+    sweep(study_file, scheduler=str(cluster), chunk=2)
+    assert _executed(cluster) - before == 2  # a task per chunk: the 4 cases in chunks of 2
 
 
 def test_two_workers_compiling_into_one_empty_cache_leave_only_whole_entries(

@@ -20,7 +20,9 @@ from tethersim.study.store import StoreError
 
 @pytest.fixture(scope="module")
 def study_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return write(tmp_path_factory.mktemp("gains"), gains())
+    # Each case run alone, as simulate runs it: its numbers are compared bit for bit with
+    # simulate's (the batched cases agree with them to the tolerance: test_batch_sweep.py).
+    return write(tmp_path_factory.mktemp("gains"), gains(batch=False))
 
 
 @pytest.fixture(scope="module")
@@ -101,8 +103,9 @@ def test_an_invalid_case_has_no_metrics(tmp_path: Path) -> None:
 
 
 def test_a_case_that_raises_is_recorded_and_the_study_goes_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    study = write(tmp_path, f'scenario = "{DEMO}"\n[study]\nname = "raises"\n[[grid]]\npath = "tension.b"\n'
-                            'values = [2.0, 2.5]\n')
+    # batch = false: the cases run through simulate, which the test makes raise.
+    study = write(tmp_path, f'scenario = "{DEMO}"\n[study]\nname = "raises"\nbatch = false\n[[grid]]\n'
+                            'path = "tension.b"\nvalues = [2.0, 2.5]\n')
     real = cases_module.simulate
 
     def failing(scenario: object, **kwargs: object) -> xr.Dataset:

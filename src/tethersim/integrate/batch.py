@@ -16,14 +16,19 @@ engine), so an event added there is located per lane here too.
 
 heyoka stops a whole batch when a terminal event triggers in one of its lanes (the lane at
 the event, the others at the end of their step): the other lanes are then *paused*, not
-stopped, and go on in the next propagation from where they are, with their cooldowns and
-their step sequence unchanged; a lane that has finished (its end, or a terminal status) stays
-in place (its target time is its own time: no step). A propagation goes to each lane's last
-output time (``propagate_until`` with per-lane times) with continuous output, which gives the
-samples on each lane's own grid. Each lane takes its own Taylor steps, as the scalar run of
-its problem does; the lanes agree with the scalar runs to the integrator's tolerance, not to
-the bit (the samples come from the continuous output, the scalar run's from
-``propagate_grid``).
+stopped, and go on in the next propagation from where they are, with their cooldowns. Each
+propagation is a ``propagate_grid`` over every lane's own output times (heyoka's continuous
+output would give the same samples, at five times the cost of the whole propagation). A lane
+that is not propagated (it has finished, or it is in another phase system) copies a lane that
+is (its state, time and parameters: the same arithmetic, so it stops only when its source
+does) and is loaded afresh when it comes back. Each lane takes its own Taylor steps, as the
+scalar run of its problem does; the lanes agree with the scalar runs to the integrator's
+tolerance, not to the bit (measured on the demo: 1e-15 of each variable's scale).
+
+Why per lane and not "a lane that meets an event finishes in the scalar driver": every run of
+the demo switches its tension mode (the law asks for negative tension at the start, clipped,
+and for positive tension again a few hundred seconds later, at a time of its own), so that
+would leave nearly the whole of every run to the scalar driver.
 """
 
 from __future__ import annotations
@@ -267,9 +272,12 @@ def _propagate(integrators: _BatchIntegrators, system: PhaseSystem, pending: dic
     """One propagation of the lanes ``pending`` (all in ``system``): the segments of those that stopped.
 
     ``propagate_grid`` over each lane's own output times, the current time first (heyoka's
-    rule). A lane with fewer output times left than another goes on past its last one (its
-    grid continued at its output spacing: the grid is one array); its samples there are
-    dropped. A lane of the integrator that is not in this propagation (finished, or in another
+    rule). Every lane goes on past its last output time (its grid continued at its output
+    spacing, to one row more than the longest: the grid is one array), its samples there
+    dropped: its last sample is interpolated in a step as the others are, never the end of a
+    step cut there, whatever the other lanes. A pause ends no step early, but a lane's samples
+    still differ in the last bits with the lanes beside it (measured: 3e-16 of the state after
+    pauses): a batch's results are reproduced by the same problems in the same batch. A lane of the integrator that is not in this propagation (finished, or in another
     phase system) is set to the state, time and parameters of a lane that is (its *twin*:
     the same arithmetic, so it stops when its source stops and never on its own, once in step);
     it is loaded afresh when it comes back.
@@ -314,7 +322,9 @@ def _propagate(integrators: _BatchIntegrators, system: PhaseSystem, pending: dic
     # times continue its grid.
     now = np.array(ta.time, dtype=float)
     wanted = {lane: p.request.grid[p.next:] / p.time_scale for lane, p in pending.items()}
-    rows = max(times.size for times in wanted.values())
+    # One row more than the longest: every lane goes past its last output time, so that no
+    # lane's last step is cut at it and a lane's samples do not depend on the other lanes.
+    rows = max(times.size for times in wanted.values()) + 1
     grid = np.empty((rows + 1, integrators.size))
     grid[0] = now
     for lane, times in wanted.items():

@@ -13,6 +13,7 @@ A study file (TOML) names the scenario it varies and how::
     metrics = ["final_length_m"]  # which metrics the study keeps (default: all)
     histories = ["l", "phi"]      # variables kept on a common time grid (default: none)
     history_step = "60 s"         # spacing of that grid (required with histories)
+    batch = true                  # cases of one phase structure in heyoka's batch mode (default)
 
     [[grid]]                      # one axis of a grid: values, or start, stop and count
     path = "tension.a"            # the dotted path of a numeric scenario field
@@ -60,7 +61,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, StrictInt, ValidationError
+from pydantic import Field, StrictBool, StrictInt, ValidationError
 
 from tethersim.integrate.problem import END_QUANTITIES
 from tethersim.io.scenario import Scenario, ScenarioError
@@ -106,6 +107,7 @@ class _StudyInfo(_Table):
     metrics: list[_Text] | None = Field(None, description="names of the metrics kept (default: all)")
     histories: list[_Text] | None = Field(None, description="variables of the result kept on a common time grid")
     history_step: Any = Field(None, description="spacing of the common time grid of the histories [s]")
+    batch: StrictBool = Field(True, description="run cases that share their phase systems in heyoka's batch mode")
 
 
 class _GridTable(_Table):
@@ -304,6 +306,9 @@ class Study:
         Variables kept on the common time grid.
     history_step : float or None
         Spacing of that grid [s].
+    batch : bool
+        Whether the cases that share their phase systems run in heyoka's batch mode
+        (:mod:`tethersim.integrate.batch`); the others, and all with ``False``, run one by one.
     """
 
     name: str
@@ -321,6 +326,7 @@ class Study:
     metrics: tuple[str, ...] | None
     histories: tuple[str, ...]
     history_step: float | None
+    batch: bool = True
 
     # ---- construction ---------------------------------------------------------------------
 
@@ -386,7 +392,7 @@ class Study:
                    scenario_document=scenario_document, grid=grid, dispersions=dispersions, seed=info.seed,
                    samples=info.samples if info.samples is not None else 1, sampling=info.sampling,
                    metrics=tuple(info.metrics) if info.metrics is not None else None,
-                   histories=tuple(info.histories or ()), history_step=history_step)
+                   histories=tuple(info.histories or ()), history_step=history_step, batch=info.batch)
 
     # ---- the cases --------------------------------------------------------------------------
 

@@ -181,8 +181,13 @@ def _as_float(number: int | float) -> float:
         return math.inf if number > 0 else -math.inf
 
 
+@functools.lru_cache(maxsize=4096)
 def _convert_text(text: str, unit: str) -> float:
-    """Parse ``"<number> <unit>"`` and convert it to ``unit``."""
+    """Parse ``"<number> <unit>"`` and convert it to ``unit``.
+
+    Kept for the texts seen last (a study reads the same quantities in every case; pint's
+    parser takes ~0.5 ms a text); an error is raised anew each time.
+    """
     if len(text) > MAX_QUANTITY_LENGTH:
         raise UnitError(text, f"{len(text)} characters; a quantity is a number and a unit, at most "
                               f"{MAX_QUANTITY_LENGTH} characters, such as '{_example(unit)}'")

@@ -1,6 +1,12 @@
 """One case of a study: its scenario built and checked, run with :func:`tethersim.simulate`,
 reduced to its status, its metrics and its histories on the common time grid.
 
+:func:`run_cases` runs several: the cases whose scenarios share their phase systems
+(:func:`tethersim.simulation.batch_key`) together in heyoka's batch mode
+(:func:`tethersim.simulation.simulate_batch`: the same summary from the batch's arrays), the
+others one by one (a return, the scipy engine, a Python law, a phase structure alone in the
+chunk, a history that the batch's arrays do not hold, or a study with ``batch = false``).
+
 A case never raises: a drawn value that the scenario refuses gives the status ``invalid`` with
 the scenario's messages, an exception of the run the status ``error`` with its type and message;
 the study goes on. Everything here is plain numpy, so that a case runs the same on any worker.
@@ -11,19 +17,19 @@ from __future__ import annotations
 import json
 import math
 import traceback
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from tethersim.io.scenario import ScenarioError
+from tethersim.io.scenario import Scenario, ScenarioError
 from tethersim.io.study import Study
 from tethersim.mission.earth import EARTH
-from tethersim.simulation import simulate
+from tethersim.simulation import batch_key, simulate, simulate_batch
 from tethersim.study.metrics import LandingFrame, case_metrics, metric_names
 
-__all__ = ["ERROR", "INVALID", "CaseResult", "Nominal", "empty_result", "nominal", "run_case"]
+__all__ = ["ERROR", "INVALID", "CaseResult", "Nominal", "empty_result", "nominal", "run_case", "run_cases"]
 
 #: Status of a case whose scenario refuses a drawn value (its messages are the case's message).
 INVALID = "invalid"
@@ -108,6 +114,60 @@ def empty_result(study: Study, case: int, nominal_case: Nominal, status: str, me
     return CaseResult(case, status, message, "", "", metrics, histories)
 
 
+def _error_message(exc: Exception) -> str:
+    last = traceback.extract_tb(exc.__traceback__)[-1]
+    return f"{type(exc).__name__}: {exc} (at {last.filename}:{last.lineno})"
+
+
+def _histories(study: Study, nominal_case: Nominal, time: np.ndarray, values: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The study's histories of a case on the common time grid (NaN after the case's end)."""
+    histories = {}
+    for name in study.histories:
+        on_grid = np.interp(nominal_case.history_time, time, np.asarray(values[name], dtype=float))
+        histories[name] = np.where(nominal_case.history_time <= time[-1], on_grid, np.nan)
+    return histories
+
+
+def run_cases(study: Study, cases: Sequence[int], nominal_case: Nominal) -> list[CaseResult]:
+    """Run cases of ``study``, those that share their phase systems in batches (``study.batch``),
+    and reduce each to a :class:`CaseResult` (never raises; in the order of ``cases``)."""
+    if not study.batch:
+        return [run_case(study, case, nominal_case) for case in cases]
+    results: dict[int, CaseResult] = {}
+    groups: dict[tuple, list[tuple[int, Scenario]]] = {}
+    alone: list[int] = []
+    for case in cases:
+        try:
+            scenario = study.case_scenario(case)
+            key = batch_key(scenario)
+        except Exception:  # noqa: BLE001 - run_case gives the case its status and message
+            key = None
+        if key is None:
+            alone.append(case)
+        else:
+            groups.setdefault(key, []).append((case, scenario))
+    for members in groups.values():
+        if len(members) == 1:  # a batch of one would run its lanes' copies for nothing
+            alone.append(members[0][0])
+            continue
+        try:
+            runs = simulate_batch([scenario for _, scenario in members])
+        except Exception:  # noqa: BLE001 - each case again alone, to get its own status and message
+            alone.extend(case for case, _ in members)
+            continue
+        for (case, _), (summary, arrays) in zip(members, runs):
+            if any(name not in arrays for name in study.histories):
+                alone.append(case)  # a history the batch does not compute: from the case's Dataset
+                continue
+            time = np.asarray(arrays["time"], dtype=float)
+            results[case] = CaseResult(case, str(summary["status"]), str(summary["status_message"]), "", "",
+                                       case_metrics(summary, None, None, None),
+                                       _histories(study, nominal_case, time, arrays) if study.histories else {})
+    for case in alone:
+        results[case] = run_case(study, case, nominal_case)
+    return [results[case] for case in cases]
+
+
 def run_case(study: Study, case: int, nominal_case: Nominal) -> CaseResult:
     """Run case ``case`` of ``study`` and reduce it to a :class:`CaseResult` (never raises)."""
     try:
@@ -117,9 +177,7 @@ def run_case(study: Study, case: int, nominal_case: Nominal) -> CaseResult:
     try:
         ds = simulate(scenario)
     except Exception as exc:  # noqa: BLE001 - a failing case is data; the study goes on
-        last = traceback.extract_tb(exc.__traceback__)[-1]
-        return empty_result(study, case, nominal_case, ERROR,
-                      f"{type(exc).__name__}: {exc} (at {last.filename}:{last.lineno})")
+        return empty_result(study, case, nominal_case, ERROR, _error_message(exc))
     summary = json.loads(ds.attrs["summary"])
     mission = json.loads(ds.attrs["mission_summary"]) if "mission_summary" in ds.attrs else None
     landing = None
@@ -129,9 +187,7 @@ def run_case(study: Study, case: int, nominal_case: Nominal) -> CaseResult:
     histories = {}
     if study.histories:
         time = np.asarray(ds["time"].values, dtype=float)
-        for name in study.histories:
-            values = np.interp(nominal_case.history_time, time, np.asarray(ds[name].values, dtype=float))
-            histories[name] = np.where(nominal_case.history_time <= time[-1], values, np.nan)
+        histories = _histories(study, nominal_case, time, {name: ds[name].values for name in study.histories})
     return CaseResult(case, str(summary["status"]), str(summary["status_message"]),
                       str(mission["mission_status"]) if mission else "",
                       str(mission["mission_status_message"]) if mission else "", metrics, histories)

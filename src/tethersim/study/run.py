@@ -9,8 +9,11 @@ Where the cases run:
 - ``scheduler="tcp://host:8786"`` or the path of a scheduler file (JSON): the workers of an
   existing Dask cluster (``dask scheduler`` and ``dask worker``, README).
 
-A case's numbers do not depend on where it ran: the same study gives the same bytes serially,
-on a local cluster and on remote workers.
+A chunk is the unit of work: its cases that share their phase systems run together in
+heyoka's batch mode (:func:`tethersim.study.cases.run_cases`; ``batch = false`` in the study
+runs every case alone). A case's numbers do not depend on where it ran: the same study with
+the same chunk size gives the same bytes serially, on a local cluster, on remote workers and
+resumed.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import xarray as xr
 
 from tethersim.io.scenario.messages import _suggestion
 from tethersim.io.study import Study, StudyError
-from tethersim.study.cases import CaseResult, Nominal, nominal, run_case
+from tethersim.study.cases import CaseResult, Nominal, nominal, run_case, run_cases
 from tethersim.study.metrics import metric_names
 from tethersim.study.store import (
     StoreError,
@@ -71,43 +74,56 @@ def _check_histories(study: Study, nominal_case: Nominal) -> None:
                           f"{_suggestion(name, list(nominal_case.variables))}" for i, name in unknown], study.source)
 
 
-def run_one(study: Study | str | os.PathLike[str], case: int) -> CaseResult:
-    """Run case ``case`` of a study alone, in this process: the same numbers as in the whole study."""
+def run_one(study: Study | str | os.PathLike[str], case: int, chunk: int = DEFAULT_CHUNK) -> CaseResult:
+    """Run case ``case`` of a study again, in this process: the same numbers as in the whole
+    study swept with ``chunk`` cases per chunk.
+
+    A case batched with others (``study.batch``) differs in the last bits with the cases
+    beside it in its batch, so the case's chunk runs again as in the sweep; a case that ran
+    alone (``batch = false``, or not batchable) runs alone.
+    """
     loaded = load_study(study)
     if not 0 <= case < loaded.n_cases:
         raise IndexError(f"case {case}: the study {loaded.name!r} has cases 0 to {loaded.n_cases - 1}")
+    if chunk < 1:
+        raise ValueError(f"chunk = {chunk}: expected at least 1 case per chunk")
     nominal_case = nominal(loaded)
     _check_histories(loaded, nominal_case)
-    return run_case(loaded, case, nominal_case)
+    if not loaded.batch:
+        return run_case(loaded, case, nominal_case)
+    first = case // chunk * chunk
+    cases = list(range(first, min(first + chunk, loaded.n_cases)))
+    return run_cases(loaded, cases, nominal_case)[case - first]
 
 
 class _Serial:
-    """Runs the cases one after the other in this process."""
+    """Runs the chunks of cases one after the other in this process."""
 
-    def run(self, study: Study, nominal_case: Nominal, cases: Sequence[int]) -> Iterator[CaseResult]:
-        for case in cases:
-            yield run_case(study, case, nominal_case)
+    def run(self, study: Study, nominal_case: Nominal, chunks: Sequence[Sequence[int]]) -> Iterator[CaseResult]:
+        for cases in chunks:
+            yield from run_cases(study, cases, nominal_case)
 
 
 class _Dask:
-    """Runs the cases on the workers of a Dask distributed client, yielding them as they finish."""
+    """Runs the chunks of cases on the workers of a Dask distributed client (a task per chunk,
+    whose cases of one phase structure run in batches), yielding the cases as chunks finish."""
 
     def __init__(self, client: Any) -> None:
         self.client = client
 
-    def run(self, study: Study, nominal_case: Nominal, cases: Sequence[int]) -> Iterator[CaseResult]:
+    def run(self, study: Study, nominal_case: Nominal, chunks: Sequence[Sequence[int]]) -> Iterator[CaseResult]:
         from distributed import as_completed
 
-        if not cases:
+        if not chunks:
             return
         shared_study = self.client.scatter(study, broadcast=True)
         shared_nominal = self.client.scatter(nominal_case, broadcast=True)
-        futures = [self.client.submit(run_case, shared_study, case, shared_nominal, pure=False,
-                                      key=f"tethersim-case-{study.sha256[:12]}-{case}") for case in cases]
+        futures = [self.client.submit(run_cases, shared_study, list(cases), shared_nominal, pure=False,
+                                      key=f"tethersim-cases-{study.sha256[:12]}-{cases[0]}") for cases in chunks]
         for future in as_completed(futures):
-            result = future.result()
+            results = future.result()
             future.release()
-            yield result
+            yield from results
 
 
 @contextmanager
@@ -203,12 +219,15 @@ def sweep(
         create_store(path, template(loaded, nominal_case, chunk), chunk, force)
     # The manifest lists whole chunks only: a chunk cut short by an interruption runs again whole.
     todo = [case for case in range(loaded.n_cases) if case not in done]
+    chunks: dict[int, list[int]] = {}
+    for case in todo:  # the unit of work: a chunk's cases (batched together where they can be)
+        chunks.setdefault(case // chunk, []).append(case)
     pending: dict[int, list[CaseResult]] = {}
     kept: list[CaseResult] = []
     sizes = {index: min(chunk, loaded.n_cases - index * chunk) for index in range(-(-loaded.n_cases // chunk))}
     finished = len(done)
     with _executor(workers, scheduler) as executor:
-        for result in executor.run(loaded, nominal_case, todo):
+        for result in executor.run(loaded, nominal_case, list(chunks.values())):
             index = result.case // chunk
             pending.setdefault(index, []).append(result)
             finished += 1
