@@ -104,3 +104,35 @@ def test_the_scipy_engine_right_hand_side_is_the_plain_scripts(short_demo) -> No
     assert plain.demand(t, y) > 0.0
     n = len(plain.y0)
     np.testing.assert_allclose(rhs(t, y)[:n], plain.rhs(t, y[:n], True), rtol=1e-12, atol=0.0)
+
+
+# -- ensemble.py --------------------------------------------------------------------------------
+
+import ensemble  # noqa: E402
+
+
+def test_the_ensemble_study_has_the_cases_asked_for() -> None:
+    from tethersim.io.study import Study
+
+    assert Study.from_text(ensemble.study_text(5), "ensemble").n_cases == 5
+
+
+def test_the_simulate_loop_runs_the_studys_gains() -> None:
+    from tethersim.io.study import Study
+
+    study = Study.from_text(ensemble.study_text(3), "ensemble")
+    assert [(p.law.a, p.law.b) for p in ensemble.case_problems(study)] == \
+        [(study.case_values(k)["tension.a"], study.case_values(k)["tension.b"]) for k in range(3)]
+
+
+def test_the_bare_batch_integrates_the_equations_of_tethersim(short_demo) -> None:
+    from tethersim.integrate import run
+
+    bare = ensemble.BareBatch(short_demo)
+    gains = np.array([[3.6, 2.0], [4.5, 3.0]])
+    finals, _ = bare.run(gains, on_grid=False)
+    expected = [run(dataclasses.replace(short_demo, law=dataclasses.replace(short_demo.law, a=a, b=b))).state[-1, 4]
+                for a, b in gains]
+    # Both at the demo's tolerance 1e-14 on variables of order one, with the same steps
+    # (~100 here): agreement to 1e-9 of the commanded length is 3 orders above their errors.
+    assert np.max(np.abs(finals[:, 0] * bare.l_c - expected)) <= 1e-9 * short_demo.law.l_c

@@ -425,8 +425,8 @@ def sweep(
         "--scheduler", help="Address (tcp://host:8786) or scheduler file of an existing Dask cluster.")] = None,
     chunk: Annotated[int, typer.Option("--chunk", min=1, help="Cases per chunk of the store (written together).")] = 16,
     case: Annotated[Optional[int], typer.Option(
-        "--case", min=0, help="Run this case alone, in this process, and print it (the same numbers as in the "
-                              "whole study).")] = None,
+        "--case", min=0, help="Run this case again, in this process, and print it (the same numbers as in the "
+                              "whole study with the same --chunk).")] = None,
     debug: DebugOption = False,
 ) -> None:
     """Run every case of a study (grids, dispersions) and write the results to a zarr store."""
@@ -449,7 +449,7 @@ def sweep(
             if case >= loaded.n_cases:
                 raise InputError(f"--case {case}: the study {loaded.name!r} has cases 0 to {loaded.n_cases - 1}")
             try:
-                result = run_one(loaded, case)
+                result = run_one(loaded, case, chunk=chunk)  # a batched case runs with its chunk
             except study_error as exc:
                 _echo_study_errors(study, exc)
             for path, value in loaded.case_values(case).items():

@@ -1,0 +1,238 @@
+"""Many runs: trajectories per second per core of a study of demo cases varying the law gains.
+
+    python benchmarks/ensemble.py            # 1000 cases, 3 rounds (~1-2 min with the cache warm)
+    python benchmarks/ensemble.py --quick    # 32 cases, 2 rounds
+
+The study draws the feedback gains ``a`` (uniform 3.5-5) and ``b`` (uniform 1.5-4) of the demo
+(``examples/demo.toml``: 3 orbits, 10 s output grid, tolerance 1e-14) for N cases, and keeps
+every run metric (final state and summary). Three ways of running those cases, in one process
+(one core), timed in the same rounds:
+
+- **sweep**: ``tethersim.sweep(study, workers=0)``, batch mode on (the default): each case
+  built from the study file and checked, the cases of a chunk in heyoka's batch mode, the
+  summary metrics of every case, the results Dataset;
+- **simulate loop**: ``tethersim.simulate(problem)`` over the cases' problems, built before the
+  timing (``dataclasses.replace`` of the demo's law: the cheapest a loop can be given);
+- **bare batch**: heyoka's ``taylor_adaptive_batch`` of the same equations written here (the
+  generated accelerations of ``tethersim.model._generated`` with the law inline and the gains as
+  per-lane parameters, in the same scaled variables as tethersim's engine, the slack switch a
+  terminal event on the demand), the lanes on the 10 s output grid; and the same to the final
+  state only (``propagate_until``). It keeps the samples and computes no metric.
+
+A ratio is the median over the rounds of the round's ratio of rates. Goals: the sweep at least
+15x the simulate loop, and at least 0.6 of the bare batch on the output grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import sys
+import time
+import types
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import baselines  # noqa: E402
+
+import tethersim  # noqa: E402
+from tethersim.io.study import Study  # noqa: E402
+from tethersim.model import _generated  # noqa: E402
+
+GOALS = {"sweep_vs_simulate": 15.0, "sweep_vs_bare": 0.6}
+SEED = 20261217  # [1]
+
+
+def study_text(n: int) -> str:
+    """The study of ``n`` demo cases with the gains a and b drawn uniformly."""
+    return f"""scenario = "{baselines.DEMO}"
+[study]
+name = "ensemble_benchmark"
+seed = {SEED}
+samples = {n}
+[[dispersion]]
+path = "tension.a"
+distribution = "uniform"
+lower = 3.5
+upper = 5.0
+[[dispersion]]
+path = "tension.b"
+distribution = "uniform"
+lower = 1.5
+upper = 4.0
+"""
+
+
+def case_problems(study: Study) -> list[Any]:
+    """The cases' problems for the simulate loop: the demo's with each case's gains."""
+    demo = baselines.demo_scenario().to_problem()
+    out = []
+    for case in range(study.n_cases):
+        values = study.case_values(case)
+        out.append(dataclasses.replace(demo, law=dataclasses.replace(demo.law, a=values["tension.a"],
+                                                                      b=values["tension.b"])))
+    return out
+
+
+class BareBatch:
+    """The demo's equations as a script writes them for heyoka's batch mode.
+
+    Scaled variables ``z = (l / l_c, l_dot / (l_c omega), phi, phi_dot / omega, alpha,
+    alpha_dot / omega)`` in ``tau = omega t``; parameters per lane: ``a``, ``b`` and whether
+    the tether is taut (1) or the law's negative demand clipped (0); the model's values are
+    constants. The demand's zero is a terminal event: the lane's switch is flipped and the
+    batch goes on.
+    """
+
+    def __init__(self, problem: Any) -> None:
+        import heyoka as hy
+
+        self.hy = hy
+        p, law = problem.params, problem.law
+        omega = problem.reference_rate()
+        self.omega, self.l_c, self.problem = omega, law.l_c, problem
+        self.size = int(hy.recommended_simd_size())
+        z = hy.make_vars(*[f"z{i}" for i in range(6)])
+        L = law.l_c
+        l, l_dot, phi, phi_dot, alpha, alpha_dot = L * z[0], L * omega * z[1], z[2], omega * z[3], z[4], omega * z[5]
+        a, b, taut = hy.par[0], hy.par[1], hy.par[2]
+        m_t = p.rho * l
+        m_star = (2 * (p.m1_0 - m_t) + m_t) * (2 * p.m2 + m_t) / (4 * (p.m1_0 + p.m2)) - m_t / 6
+        demand = m_star * omega**2 * (a * (l - law.l_c) + b * l_dot / omega + law.c * law.l_c)
+        ns = types.SimpleNamespace(sin=hy.sin, cos=hy.cos, sqrt=hy.sqrt)
+        accelerations = getattr(_generated, f"{problem.formulation}_circular_accelerations")
+        l_ddot, phi_ddot, alpha_ddot = accelerations([l, l_dot, phi, phi_dot, alpha, alpha_dot],
+                                                     (p.m1_0, p.m2, p.rho, p.Ix, p.Iy, p.Iz, p.Delta, omega),
+                                                     taut * demand, ns)
+        w2 = omega**2
+        rhs = [z[1], l_ddot / (L * w2), z[3], phi_ddot / w2, z[5], alpha_ddot / w2]
+        # The demand [N], as a script writes it, and tethersim's two domain limits (the length
+        # above its minimum [m], the spacecraft's mass above zero [kg]), which never trigger
+        # here but enter heyoka's step-size control as tethersim's do: without them this script
+        # takes ~580 steps of the demo to tethersim's ~350 (engines.HeyokaEngine).
+        events = [hy.t_event_batch(demand),
+                  hy.t_event_batch(l - problem.events.minimum_length, direction=hy.event_direction.negative),
+                  hy.t_event_batch(p.m1_0 - p.rho * l, direction=hy.event_direction.negative)]
+        self.ta = hy.taylor_adaptive_batch(list(zip(z, rhs)), np.zeros((6, self.size)),
+                                           pars=np.zeros((3, self.size)), t_events=events,
+                                           tol=problem.solver.tolerance)
+        i = problem.initial
+        self.z0 = np.array([i.l / L, i.l_dot / (L * omega), i.phi, i.phi_dot / omega, i.alpha, i.alpha_dot / omega])
+        self.demand = hy.cfunc([demand], list(z), batch_size=self.size)
+        self.grid = baselines.output_grid(problem) * omega  # tau
+
+    def run(self, gains: np.ndarray, on_grid: bool) -> tuple[np.ndarray, int]:
+        """Final states (scaled; on the grid, past the end: the grid goes on for the longest
+        lane) of the lanes for the gains ``(n, 2)``, and the batch steps taken."""
+        ta, B, end = self.ta, self.size, self.grid[-1]
+        finals, steps = [], 0
+        for start in range(0, len(gains), B):
+            chunk = gains[start:start + B]
+            lanes = np.vstack([chunk, np.repeat(chunk[-1:], B - len(chunk), axis=0)])  # padded with copies
+            ta.set_time(np.zeros(B))
+            ta.state[:] = self.z0[:, None]
+            ta.pars[0], ta.pars[1] = lanes[:, 0], lanes[:, 1]
+            initial = self.demand(np.repeat(self.z0[:, None], B, axis=1), pars=np.ascontiguousarray(lanes.T))  # a, b
+            ta.pars[2] = (initial[0] >= 0.0).astype(float)
+            ta.reset_cooldowns()
+            while True:
+                now = np.array(ta.time)
+                if np.all(now >= end * (1 - 1e-15)):
+                    break
+                if on_grid:
+                    left = [self.grid[self.grid > t * (1 + 1e-15)] for t in now]
+                    rows = max(len(x) for x in left) + 1
+                    grid = np.empty((rows + 1, B))
+                    grid[0] = now
+                    step = self.grid[1] - self.grid[0]
+                    for k, x in enumerate(left):
+                        grid[1:len(x) + 1, k] = x
+                        base = x[-1] if len(x) else now[k]
+                        grid[len(x) + 1:, k] = base + step * np.arange(1, rows - len(x) + 1)
+                    ta.propagate_grid(grid)
+                else:
+                    ta.propagate_until(np.full(B, end))
+                results = ta.propagate_res
+                steps += int(results[0][3])
+                for k, result in enumerate(results):
+                    if int(result[0]) == -1:  # the demand's zero: flip this lane's switch
+                        ta.pars[2, k] = 1.0 - ta.pars[2, k]
+            finals.append(np.array(ta.state[:, :len(chunk)]).T)
+        return np.concatenate(finals), steps
+
+
+def round_times(study: Study, problems: list[Any], bare: BareBatch, gains: np.ndarray, loop_cases: int) -> dict[str, float]:
+    """Seconds per trajectory of each way, in one round (the sides alternated)."""
+    out = {}
+    start = time.perf_counter()
+    result = tethersim.sweep(study, workers=0)
+    out["sweep"] = (time.perf_counter() - start) / study.n_cases
+    out["status_ok"] = float(np.all(result["status"].values == "completed"))
+    start = time.perf_counter()
+    for problem in problems[:loop_cases]:
+        tethersim.simulate(problem)
+    out["simulate"] = (time.perf_counter() - start) / loop_cases
+    start = time.perf_counter()
+    _, steps = bare.run(gains, on_grid=True)
+    out["bare_grid"] = (time.perf_counter() - start) / len(gains)
+    start = time.perf_counter()
+    finals, _ = bare.run(gains, on_grid=False)
+    out["bare_final"] = (time.perf_counter() - start) / len(gains)
+    # The bare script integrates the same equations: its final lengths against the sweep's.
+    final_l = finals[:, 0] * bare.l_c
+    out["final_length_gap_m"] = float(np.max(np.abs(final_l - result["final_length_m"].values)))
+    out["bare_steps"] = steps / -(-len(gains) // bare.size)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smoke run: 32 cases, 2 rounds")
+    parser.add_argument("--cases", type=int, default=None, help="cases of the study (default 1000, quick 32)")
+    args = parser.parse_args(argv)
+    n = args.cases or (32 if args.quick else 1000)
+    rounds, loop_cases = (2, 16) if args.quick else (3, 100)
+    print(f"tethersim ensemble benchmark ({'quick' if args.quick else 'full'}: {n} cases, {rounds} rounds, "
+          f"simulate loop over {min(loop_cases, n)} cases; python {sys.version.split()[0]}; "
+          f"{baselines.load_average()} at the start)")
+    study = Study.from_text(study_text(n), "ensemble_benchmark")
+    problems = case_problems(study)
+    gains = np.array([[p.law.a, p.law.b] for p in problems])
+    start = time.perf_counter()
+    bare = BareBatch(problems[0])
+    print(f"bare batch compiled in {time.perf_counter() - start:.1f} s (batch size {bare.size})")
+    # Warm: every compiled integrator and output function loaded, the first calls made.
+    tethersim.sweep(Study.from_text(study_text(2 * bare.size), "warm"), workers=0)
+    tethersim.simulate(problems[0])
+    bare.run(gains[:bare.size], on_grid=True)
+    measured = []
+    for k in range(rounds):
+        times = round_times(study, problems, bare, gains, min(loop_cases, n))
+        measured.append(times)
+        print(f"round {k + 1}: per trajectory sweep {1e3 * times['sweep']:.3f} ms, simulate {1e3 * times['simulate']:.3f} ms, "
+              f"bare grid {1e3 * times['bare_grid']:.3f} ms, bare final {1e3 * times['bare_final']:.3f} ms; "
+              f"bare steps per batch {times['bare_steps']:.0f}; |final l, bare - sweep| {times['final_length_gap_m']:.2e} m; "
+              f"all completed: {bool(times['status_ok'])} [{baselines.load_average()}]", flush=True)
+
+    def ratio(slow: str, fast: str) -> float:
+        return statistics.median(t[slow] / t[fast] for t in measured)
+
+    rate = {name: 1.0 / statistics.median(t[name] for t in measured)
+            for name in ("sweep", "simulate", "bare_grid", "bare_final")}
+    print("trajectories per second per core (median of the rounds): " +
+          ", ".join(f"{name} {value:.0f}" for name, value in rate.items()))
+    lines = [("sweep / simulate loop", ratio("simulate", "sweep"), GOALS["sweep_vs_simulate"]),
+             ("sweep / bare batch on the grid", ratio("bare_grid", "sweep"), GOALS["sweep_vs_bare"])]
+    for label, value, goal in lines:
+        print(f"{label}: {value:.2f}x (goal {goal}x): {'met' if value >= goal else 'NOT met'}")
+    print(f"sweep / bare batch to the final state: {ratio('bare_final', 'sweep'):.2f}x (no goal)")
+    print("not measured here: the YES2 dispersion's cost per case, the speed-up of 2 Dask workers over 1")
+
+
+if __name__ == "__main__":
+    main()
