@@ -1,6 +1,6 @@
 """Many runs: trajectories per second per core of a study of demo cases varying the law gains.
 
-    python benchmarks/ensemble.py            # 1000 cases, 3 rounds (~1-2 min with the cache warm)
+    python benchmarks/ensemble.py            # 1000 cases, 3 rounds, then YES2 and Dask (~2 min, cache warm)
     python benchmarks/ensemble.py --quick    # 32 cases, 2 rounds
 
 The study draws the feedback gains ``a`` (uniform 3.5-5) and ``b`` (uniform 1.5-4) of the demo
@@ -21,12 +21,20 @@ every run metric (final state and summary). Three ways of running those cases, i
 
 A ratio is the median over the rounds of the round's ratio of rates. Goals: the sweep at least
 15x the simulate loop, and at least 0.6 of the bare batch on the output grid.
+
+Then, once each: the cost per case of a YES2 dispersion (the capsule's ballistic coefficient and
+the deployer's friction drawn; 8 cases, quick 2) swept in this process, against one warm
+``simulate`` of ``examples/yes2_return.toml`` (goal at most 0.1); and the speed-up of a local
+Dask cluster of 2 worker processes over 1 on 512 demo cases (quick 64), each cluster started
+and warmed before its timing (goal at least 1.8x when the machine has two free cores; the
+load is printed beside it).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import statistics
 import sys
 import time
@@ -44,7 +52,7 @@ import tethersim  # noqa: E402
 from tethersim.io.study import Study  # noqa: E402
 from tethersim.model import _generated  # noqa: E402
 
-GOALS = {"sweep_vs_simulate": 15.0, "sweep_vs_bare": 0.6}
+GOALS = {"sweep_vs_simulate": 15.0, "sweep_vs_bare": 0.6, "yes2_case_vs_simulate": 0.1, "dask_two_vs_one": 1.8}
 SEED = 20261217  # [1]
 
 
@@ -190,6 +198,64 @@ def round_times(study: Study, problems: list[Any], bare: BareBatch, gains: np.nd
     return out
 
 
+YES2_RETURN = baselines.REPO / "examples" / "yes2_return.toml"
+
+
+def yes2_study_text(n: int) -> str:
+    """A dispersion of the YES2 return: the capsule's ballistic coefficient and the deployer's friction."""
+    return f"""scenario = "{YES2_RETURN}"
+[study]
+name = "yes2_dispersion_benchmark"
+seed = {SEED}
+samples = {n}
+[[dispersion]]
+path = "capsule.ballistic_coefficient"
+distribution = "normal"
+mean = "51.9 kg/m^2"
+std = "2 kg/m^2"
+[[dispersion]]
+path = "deployer.floor_tension"
+distribution = "uniform"
+lower = "0.008 N"
+upper = "0.012 N"
+"""
+
+
+def yes2_cost(n: int) -> tuple[float, float, int]:
+    """Seconds per case of a YES2 dispersion of ``n`` cases swept in this process, seconds of one
+    warm ``simulate`` of the YES2 return, and the cases that landed."""
+    scenario = tethersim.Scenario.from_toml(YES2_RETURN)
+    tethersim.simulate(scenario)  # warm
+    start = time.perf_counter()
+    tethersim.simulate(scenario)
+    single = time.perf_counter() - start
+    study = Study.from_text(yes2_study_text(n), "yes2_dispersion_benchmark")
+    start = time.perf_counter()
+    result = tethersim.sweep(study, workers=0)
+    per_case = (time.perf_counter() - start) / n
+    return per_case, single, int(np.sum(result["mission_status"].values == "landed"))
+
+
+def dask_speedup(n: int) -> tuple[float, float, str]:
+    """Seconds of a sweep of ``n`` demo cases on a local Dask cluster of 1 and of 2 worker
+    processes (each cluster started and warmed before its timing), and the load beside them."""
+    import logging
+
+    from distributed import LocalCluster
+
+    study = Study.from_text(study_text(n), "ensemble_benchmark")
+    warm = Study.from_text(study_text(32), "warm")
+    seconds = []
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                          silence_logs=logging.WARNING) as cluster:
+            tethersim.sweep(warm, scheduler=cluster.scheduler_address)
+            start = time.perf_counter()
+            tethersim.sweep(study, scheduler=cluster.scheduler_address)
+            seconds.append(time.perf_counter() - start)
+    return seconds[0], seconds[1], baselines.load_average()
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="smoke run: 32 cases, 2 rounds")
@@ -231,7 +297,18 @@ def main(argv: list[str] | None = None) -> None:
     for label, value, goal in lines:
         print(f"{label}: {value:.2f}x (goal {goal}x): {'met' if value >= goal else 'NOT met'}")
     print(f"sweep / bare batch to the final state: {ratio('bare_final', 'sweep'):.2f}x (no goal)")
-    print("not measured here: the YES2 dispersion's cost per case, the speed-up of 2 Dask workers over 1")
+    yes2_cases = 2 if args.quick else 8
+    per_case, single, landed = yes2_cost(yes2_cases)
+    cost = per_case / single
+    print(f"YES2 dispersion ({yes2_cases} cases, {landed} landed): {per_case:.2f} s a case against one warm simulate "
+          f"{single:.2f} s: {cost:.2f}x (goal at most {GOALS['yes2_case_vs_simulate']}x): "
+          f"{'met' if cost <= GOALS['yes2_case_vs_simulate'] else 'NOT met'} [{baselines.load_average()}]", flush=True)
+    dask_cases = 64 if args.quick else 512
+    one, two, load = dask_speedup(dask_cases)
+    speedup = one / two
+    print(f"Dask, {dask_cases} demo cases: 1 worker {one:.2f} s, 2 workers {two:.2f} s: {speedup:.2f}x "
+          f"(goal at least {GOALS['dask_two_vs_one']}x with two free cores): "
+          f"{'met' if speedup >= GOALS['dask_two_vs_one'] else 'NOT met'} [{load}; {os.cpu_count()} cores]")
 
 
 if __name__ == "__main__":

@@ -147,6 +147,14 @@ def test_lanes_that_switch_phase_follow_their_scalar_runs(demo: Problem) -> None
     assert worst <= 1.0
 
 
+def test_lanes_stop_at_their_own_step_limits(demo: Problem) -> None:
+    # Limits of 100 and 50 steps beside lanes without one (0) or with one never reached: the
+    # batch stops at the smallest budget, and only the lanes that spent theirs stop there.
+    limits = [100, 0, 200, 10_000_000, 50]
+    problems = [replace(p, solver=replace(p.solver, max_steps=limit)) for p, limit in zip(_gains(demo, 5), limits)]
+    assert [t.status for t in run_batch(problems)] == [run(p).status for p in problems]
+
+
 def test_a_problem_on_the_scipy_engine_has_no_batch_signature(demo: Problem) -> None:
     assert batch_signature(replace(demo, solver=replace(demo.solver, engine="scipy"))) is None
 

@@ -73,12 +73,13 @@ def batch_signature(problem: Problem) -> tuple | None:
 
     The compiled tolerance and, for each phase, its phase system (formulation, form, law type,
     ends, deployer, attitude control). ``None`` for the scipy engine, a law that is not
-    compiled (a Python callable) and a nominal programme (resolved by a run of its own).
+    compiled (a Python callable) and a nominal programme (resolved by a run of its own, and
+    tracking a table of its own: run alone).
     """
     if problem.solver.engine != "heyoka":
         return None
     phases = problem.phase_list()
-    if any(not phase.law.compiled or phase.law.kind == "nominal_programme" for phase in phases):
+    if any(not phase.law.compiled or phase.law.name == "nominal_programme" for phase in phases):
         return None
     driver = _Driver(problem, None)
     systems = tuple(driver.system(phase) for phase in phases)
@@ -354,7 +355,8 @@ def _propagate(integrators: _BatchIntegrators, system: PhaseSystem, pending: dic
         state = np.array(ta.state[:, lane], dtype=float) * p.scales
         if done and (outcome == success or outcome == step_limit or reached[lane] > times[-1]):
             stop = "end"  # past the last output time (the grid went on for another lane)
-        elif outcome == success or (outcome == step_limit and p.n_steps < p.request.max_steps):
+        elif outcome == success or (outcome == step_limit and (not p.request.max_steps
+                                                                or p.n_steps < p.request.max_steps)):
             if np.all(np.isfinite(state)):
                 continue  # paused: another lane stopped the batch (or its step budget is not spent)
             stop = "non_finite"
