@@ -163,3 +163,11 @@ def test_problems_of_other_phase_structures_are_refused_together(demo: Problem) 
     other = replace(demo, law=ConstantTension(tension=0.1))  # N
     with pytest.raises(ValueError, match="phase structures"):
         run_batch([demo, other])
+
+
+def test_lanes_whose_wall_clock_limit_has_passed_end_as_their_scalar_runs(demo: Problem) -> None:
+    # A limit of 1 ns has passed before the first propagation is asked for, so the driver's
+    # one logic (integrate.run._Driver.segments) ends every lane at t = 0, as it ends the scalar run.
+    problems = [replace(p, solver=replace(p.solver, wall_time_limit=1e-9)) for p in _gains(demo, 2)]
+    assert [t.status for t in run_batch(problems)] == [RunStatus.WALL_TIME_LIMIT] * 2
+

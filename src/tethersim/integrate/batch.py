@@ -35,11 +35,8 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import math
-import time
-from collections.abc import Generator, Sequence
-from dataclasses import dataclass, field, replace
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -53,8 +50,8 @@ from tethersim.integrate.engines import (
     scaled_system,
 )
 from tethersim.integrate.nominal import resolve_nominal_programmes
-from tethersim.integrate.problem import Event, Problem, RunStatus, Trajectory
-from tethersim.integrate.run import _append, _Configuration, _Driver, _tether_state
+from tethersim.integrate.problem import Problem, Trajectory
+from tethersim.integrate.run import _Driver, _Request
 from tethersim.integrate.system import PhaseSystem
 
 __all__ = ["batch_signature", "batch_size", "run_batch"]
@@ -85,127 +82,6 @@ def batch_signature(problem: Problem) -> tuple | None:
     systems = tuple(driver.system(phase) for phase in phases)
     return (problem.solver.tolerance, tuple(system.signature() for system in systems),
             tuple((system.formulation, system.form) for system in systems))
-
-
-@dataclass
-class _Request:
-    """A lane's driver asks for a propagation (what :meth:`HeyokaEngine.propagate` is given)."""
-
-    system: PhaseSystem
-    pars: list[float]
-    y: np.ndarray  # integration units
-    t: float  # integration units
-    grid: np.ndarray  # the output times after t, integration units
-    resume: bool
-    max_steps: int  # 0: none
-
-
-def _lane(driver: _Driver) -> Generator[_Request, SegmentResult, Trajectory]:
-    """The scalar driver's run (:meth:`_Driver.run`), with its propagations asked of the caller.
-
-    The same steps as the scalar run, in the same order, for a problem on the heyoka engine
-    (:func:`batch_signature`): a request is sent where the run calls the engine, and the
-    segment received is handled as the run handles the engine's.
-    """
-    self = driver
-    problem, scaling = self.problem, self.scaling
-    grid_si = np.arange(1, int(math.floor(problem.duration / problem.output_step + 1e-9)) + 1) * problem.output_step
-    if grid_si.size == 0 or grid_si[-1] < problem.duration * (1 - 1e-12):
-        grid_si = np.append(grid_si, problem.duration)
-    grid = grid_si / scaling.time if scaling.time != 1.0 else grid_si
-
-    phase_index = 0
-    phase = self.phases[0]
-    system = self.system(phase)
-    y = np.asarray(system.initial_vector(self.orbit_state, _tether_state(problem), scaling), dtype=float)
-    t = 0.0
-    phase_start = 0.0
-    self.start_attitude_mode(y)
-    pars = self.parameters(system, phase, phase_start)
-    modes = replace(self.modes)
-    status = self.start_tension_mode(system, phase, t, y, pars)
-    if self.modes != modes:
-        pars = self.parameters(system, phase, phase_start)
-    self.configurations.append(_Configuration(system, pars, phase, phase_index, replace(self.modes)))
-    times, states, config_runs = [np.array([0.0])], [y[None, :]], [[0, 1]]
-    engine_names: set[str] = set()
-    n_steps = 0
-    heyoka_steps, limit = 0, problem.solver.max_steps
-    start_wall = time.perf_counter()
-    resume = False
-    while status is RunStatus.COMPLETED:
-        first = int(np.searchsorted(grid, t * (1 + 1e-15) + 1e-300, side="right"))
-        remaining = grid[first:]
-        if remaining.size == 0:
-            break
-        engine = self.engine(phase)
-        if limit and heyoka_steps >= limit:
-            status = RunStatus.STEP_LIMIT
-            self.events.append(Event(t * scaling.time, "step_limit", status.value))
-            break
-        engine_names.add(engine.name)
-        config = len(self.configurations) - 1
-        result = yield _Request(system, pars, y, t, remaining, resume, limit - heyoka_steps if limit else 0)
-        heyoka_steps += result.n_steps
-        resume = True
-        n_steps += result.n_steps
-        _append(times, states, config_runs, result.times, result.states, config)
-        t, y = result.stop_time, result.stop_state
-        if result.stop == "end":
-            break
-        if result.stop in ("non_finite", "step_limit", "failed"):
-            status = {"non_finite": RunStatus.NON_FINITE, "step_limit": RunStatus.STEP_LIMIT,
-                      "failed": RunStatus.FAILED}[result.stop]
-            self.events.append(Event(t * scaling.time, result.stop, status.value))
-            break
-        t_si = t * scaling.time
-        if result.stop.startswith("end_"):
-            knot = result.stop == "end_0" and phase_index + 1 < len(self.phases) \
-                and self.phases[phase_index + 1].internal
-            following = phase_index + 1
-            skipped = remaining[result.times.size:result.times.size + 1]
-            if not knot or np.any(skipped <= t * (1 + 1e-15) + 1e-300):
-                _append(times, states, config_runs, np.array([t]), y[None, :], config)
-            if not knot:
-                end = phase.ends[int(result.stop[4:])]
-                released = end is problem.release
-                kind = "release" if released else "target_length" if end.quantity == "length" else "phase_end"
-                label = f" of {phase.name}" if phase.name else ""
-                self.events.append(Event(t_si, kind, f"end{label}: {end.describe()}"))
-                while following < len(self.phases) and self.phases[following].internal:
-                    following += 1
-                if following == len(self.phases):
-                    status = RunStatus.TARGET_REACHED if end.quantity == "length" else RunStatus.PHASES_COMPLETE
-                    status = RunStatus.RELEASED if released else status
-                    break
-            phase_index = following
-            phase = self.phases[phase_index]
-            system = self.system(phase)
-            phase_start = phase_start if knot else t
-            resume = False
-            if not knot:
-                self.events.append(Event(t_si, "law_switch", f"phase {phase.name or self.parents[phase_index]} "
-                                         f"starts: law {phase.law.name!r}"))
-            pars = self.parameters(system, phase, phase_start * scaling.time)
-            recorded, tension_mode = len(self.events), self.modes.tension
-            status = self.start_tension_mode(system, phase, t, y, pars)
-            if knot and self.modes.tension == tension_mode:
-                del self.events[recorded:]
-        else:
-            acted, end_status = self.act(result.stop, t_si, system, phase, t, y, pars)
-            if not acted:
-                continue
-            _append(times, states, config_runs, np.array([t]), y[None, :], config)
-            if end_status is not None:
-                status = end_status
-                break
-        pars = self.parameters(system, phase, phase_start * scaling.time)
-        self.configurations.append(_Configuration(system, pars, phase, phase_index, replace(self.modes)))
-    wall = time.perf_counter() - start_wall
-    if status is RunStatus.COMPLETED:
-        self.events.append(Event(float(grid_si[-1]), "end", "reached the end time"))
-    return self.trajectory(times, states, config_runs, status,
-                           "+".join(sorted(engine_names)) or problem.solver.engine, wall, n_steps)
 
 
 @dataclass
@@ -385,7 +261,7 @@ def _run_lanes(problems: Sequence[Problem], size: int) -> list[Trajectory]:
     drivers = [_Driver(problem, None) for problem in problems]
     integrators = _BatchIntegrators(problems[0].solver.tolerance, size)
     results: list[Trajectory | None] = [None] * len(problems)
-    lanes = [_lane(driver) for driver in drivers]
+    lanes = [driver.segments() for driver in drivers]  # the scalar driver's logic, lane by lane
     pending: dict[int, _Pending] = {}
 
     def ask(lane: int, result: SegmentResult | None) -> None:

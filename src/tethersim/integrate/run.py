@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -106,6 +106,25 @@ class _Configuration:
     phase: Phase
     phase_index: int
     modes: Modes
+
+
+@dataclass
+class _Request:
+    """A propagation the driver asks for: what an engine's ``propagate`` is given."""
+
+    system: PhaseSystem
+    pars: list[float]
+    y: np.ndarray  # integration units
+    t: float  # integration units
+    grid: np.ndarray  # the output times after t, integration units
+    resume: bool
+    max_steps: int  # the steps left of the budget; 0: none
+    phase: Phase
+    engine: HeyokaEngine | ScipyEngine
+    full_grid: np.ndarray  # the whole output grid, integration units (grid is full_grid[first:])
+    first: int
+    deadline: float | None  # time.perf_counter() after which to stop
+    progress: Callable[[float], None] | None  # called from the steps with the time
 
 
 class _Driver:
@@ -321,6 +340,41 @@ class _Driver:
     # -- the run ----------------------------------------------------------------------
 
     def run(self) -> Trajectory:
+        """The run, each propagation made by this problem's own engine."""
+        segments = self.segments()
+        scaled_grids: dict[int, list[float]] = {}  # the output grid in heyoka's time unit, converted once
+        try:
+            request = next(segments)
+            while True:
+                request = segments.send(self.propagate(request, scaled_grids))
+        except StopIteration as done:
+            return done.value
+
+    def propagate(self, request: _Request, scaled_grids: dict[int, list[float]]) -> SegmentResult:
+        """The propagation ``request`` asks for, by its engine."""
+        engine = request.engine
+        if isinstance(engine, ScipyEngine):
+            return engine.propagate(request.system, request.pars, request.y, request.t, request.grid,
+                                    self.armed(request.system), resume=request.resume,
+                                    step_callback=request.progress,
+                                    tension_function=self.tension_function(request.system, request.phase,
+                                                                           request.pars),
+                                    max_steps=request.max_steps, deadline=request.deadline)
+        # heyoka arms every event of the compiled system: no list of armed events
+        grid_list = scaled_grids.get(id(engine))
+        if grid_list is None:
+            grid_list = scaled_grids[id(engine)] = (request.full_grid / engine.time_scale).tolist()
+        return engine.propagate(request.system, request.pars, request.y, request.t, request.grid, {},
+                                resume=request.resume, scaled_grid=grid_list[request.first:],
+                                step_callback=request.progress, max_steps=request.max_steps,
+                                deadline=request.deadline)
+
+    def segments(self) -> Generator[_Request, SegmentResult, Trajectory]:
+        """The run as the propagations it asks for: each :class:`_Request` sent out is answered
+        with the engine's :class:`SegmentResult`, and the driver acts on it (events, modes,
+        phases) before it asks for the next; the value returned is the trajectory. The scalar
+        run (:meth:`run`) and the batch (:mod:`tethersim.integrate.batch`) answer the requests
+        alike, so both follow this one logic."""
         problem, scaling = self.problem, self.scaling
         grid_si = np.arange(1, int(math.floor(problem.duration / problem.output_step + 1e-9)) + 1) * problem.output_step
         if grid_si.size == 0 or grid_si[-1] < problem.duration * (1 - 1e-12):
@@ -349,7 +403,6 @@ class _Driver:
         start_wall = time.perf_counter()
         deadline = start_wall + problem.solver.wall_time_limit if problem.solver.wall_time_limit else None
 
-        grid_list: list[float] | None = None  # the grid in heyoka's time unit, converted once
         # Progress is reported from heyoka's step callback, or the scipy engine's right-hand
         # side: the propagations, and so the steps, are the same with and without it.
         report = None if self.progress is None else _ProgressReport(self.progress, float(grid[-1]))
@@ -370,17 +423,8 @@ class _Driver:
             engine_names.add(engine.name)
             config = len(self.configurations) - 1
             budget = limit - steps_used if limit else 0
-            if isinstance(engine, ScipyEngine):
-                result: SegmentResult = engine.propagate(system, pars, y, t, remaining, self.armed(system),
-                                                         resume=resume, step_callback=report,
-                                                         tension_function=self.tension_function(system, phase, pars),
-                                                         max_steps=budget, deadline=deadline)
-            else:  # heyoka arms every event of the compiled system: no list of armed events
-                if grid_list is None:
-                    grid_list = (grid / engine.time_scale).tolist()
-                result = engine.propagate(system, pars, y, t, remaining, {}, resume=resume,
-                                          scaled_grid=grid_list[first:], step_callback=report,
-                                          max_steps=budget, deadline=deadline)
+            result: SegmentResult = yield _Request(system, pars, y, t, remaining, resume, budget, phase, engine,
+                                                   grid, first, deadline, report)
             steps_used += result.n_steps
             resume = True  # from here on, the same phase goes on from where this propagation stopped
             n_steps += result.n_steps
