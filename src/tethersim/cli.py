@@ -446,19 +446,14 @@ def compare(
     """Plot variables of several results on common axes (labels: the scenario names)."""
     with _reported_errors(_debug_requested(ctx, debug)):
         from tethersim.io.files import Output, check_outputs, read_result
-        from tethersim.plot.comparison import comparison_problem, write_comparison
+        from tethersim.plot.comparison import comparison_refusal, write_comparison
 
         check_outputs([Output("output", output)], [("the result file", path) for path in results])
         datasets = [read_result(path) for path in results]
         labels = [str(ds.attrs.get("scenario_name", path.stem)) for ds, path in zip(datasets, results)]
-        for ds, path in zip(datasets, results):
-            missing = [_shown(name) for name in variable if name not in ds]
-            if missing:
-                raise InputError(f"{path} has no variable {', '.join(missing)}")
-            for name in variable:
-                reason = comparison_problem(ds, name)
-                if reason:
-                    raise InputError(f"{path}: cannot compare {name}: {reason}")
+        refusal = comparison_refusal(datasets, [str(path) for path in results], list(variable), _shown)
+        if refusal:
+            raise InputError(refusal)
         typer.echo(f"wrote {write_comparison(datasets, labels, list(variable), output)}")
 
 

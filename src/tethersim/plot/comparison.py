@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,7 @@ from matplotlib.figure import Figure
 
 from tethersim.plot.common import new_figure, write_figure
 
-__all__ = ["comparison_figure", "comparison_problem", "write_comparison"]
+__all__ = ["comparison_figure", "comparison_problem", "comparison_refusal", "write_comparison"]
 
 
 #: How :func:`comparison_figure` shows a variable: scale to the plotted unit, and the axis label.
@@ -44,6 +45,25 @@ def comparison_problem(ds: xr.Dataset, name: str) -> str:
     return ""
 
 
+def comparison_refusal(datasets: list[xr.Dataset], names: list[str], variables: list[str],
+                       shown: Callable[[str], str] = str) -> str:
+    """Why ``variables`` of ``datasets`` cannot be compared, or ``""`` if they can.
+
+    The first problem found: a result (named by its entry of ``names``) without one of the
+    variables, or a variable that cannot be drawn (:func:`comparison_problem`); a variable's
+    name is written in the message as ``shown`` gives it (a command line shortens long ones).
+    """
+    for ds, name_of_result in zip(datasets, names):
+        missing = [name for name in variables if name not in ds]
+        if missing:
+            return f"{name_of_result} has no variable {', '.join(shown(name) for name in missing)}"
+        for name in variables:
+            reason = comparison_problem(ds, name)
+            if reason:
+                return f"{name_of_result}: cannot compare {shown(name)}: {reason}"
+    return ""
+
+
 def _abscissa(ds: xr.Dataset, dimension: str) -> tuple[np.ndarray, str]:
     """The values along ``dimension`` to plot against, and the axis label."""
     name, scale, label = _ABSCISSAE.get(dimension, (dimension, 1.0, ""))
@@ -70,14 +90,9 @@ def comparison_figure(datasets: list[xr.Dataset], labels: list[str], variables: 
     """
     if len(datasets) != len(labels) or not datasets:
         raise ValueError(f"comparison: {len(datasets)} results and {len(labels)} labels; give one label per result")
-    for ds, label in zip(datasets, labels):
-        missing = [name for name in variables if name not in ds]
-        if missing:
-            raise ValueError(f"comparison: result {label!r} has no variable {', '.join(missing)}")
-        for name in variables:
-            reason = comparison_problem(ds, name)
-            if reason:
-                raise ValueError(f"comparison: result {label!r}: cannot compare {name}: {reason}")
+    refusal = comparison_refusal(datasets, [f"result {label!r}" for label in labels], variables)
+    if refusal:
+        raise ValueError(f"comparison: {refusal}")
     dimensions = [str(datasets[0][name].dims[0]) for name in variables]
     shared = len(set(dimensions)) == 1
     figure = new_figure(9.0, 2.4 * len(variables) + 1.0)
