@@ -5,6 +5,10 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_SCENARIO := examples/demo.toml
 OUT := out
+# sympy's simplification follows the order of its sets, which follows Python's hash seed: with
+# some random seeds the derivation of the equations (codegen --check, and its test) took over
+# 15 minutes instead of 30 s. One fixed seed makes its time, like its result, reproducible.
+export PYTHONHASHSEED := 0
 
 .PHONY: demo test venv generate check-generated lint-imports bench examples clean
 
