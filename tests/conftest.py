@@ -1,10 +1,11 @@
-"""Shared builders of problems for the tests (plain SI values, written out in each test)."""
+"""Shared builders of problems and files for the tests (plain SI values, written out in each test)."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -65,3 +66,11 @@ def with_engine() -> Callable[[Problem, str, float], Problem]:
         return replace(problem, solver=SolverSettings(engine=engine, tolerance=tolerance))
 
     return switch
+
+
+@pytest.fixture
+def scenario_file(tmp_path: Path) -> Path:
+    """A scenario file that only a faked loader reads (the CLI tests replace the loading)."""
+    path = tmp_path / "scenario.toml"
+    path.write_text('name = "fake"\n', encoding="utf-8")
+    return path

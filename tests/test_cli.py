@@ -33,13 +33,6 @@ DEMO = REPO / "examples" / "demo.toml"
 
 
 @pytest.fixture
-def scenario_file(tmp_path: Path) -> Path:
-    path = tmp_path / "scenario.toml"
-    path.write_text('name = "fake"\n', encoding="utf-8")
-    return path
-
-
-@pytest.fixture
 def fake_engine(monkeypatch):
     """Replace loading and simulating by the hand-made run; returns the calls made."""
     calls: list[dict] = []

@@ -40,13 +40,6 @@ TEMPORARY = re.compile(r"\..*\.tethersim-\d+-.*\.tmp")
 
 
 @pytest.fixture
-def scenario_file(tmp_path: Path) -> Path:
-    path = tmp_path / "scenario.toml"
-    path.write_text('name = "fake"\n', encoding="utf-8")
-    return path
-
-
-@pytest.fixture
 def fake_engine(monkeypatch):
     """Loading and simulating replaced by the hand-made run; records the runs made."""
     calls: list[object] = []
